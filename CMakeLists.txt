@@ -1,0 +1,74 @@
+cmake_minimum_required(VERSION 3.22)
+project(navmap VERSION 0.1.0 DESCRIPTION "2D laser scan segmentation and polygonal navigation maps"
+        LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(NAVMAP_BUILD_TESTS "Build the test suite" ${PROJECT_IS_TOP_LEVEL})
+option(NAVMAP_BUILD_APPS "Build the command-line tools" ON)
+option(NAVMAP_BUILD_BENCH "Build the Google Benchmark programs" OFF)
+option(BUILD_SHARED_LIBS "Build navmap as a shared library" ON)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Ceres REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(mrpt-obs REQUIRED)
+find_package(mrpt-io REQUIRED)
+find_package(mrpt-serialization REQUIRED)
+find_package(mrpt-poses REQUIRED)
+
+# Warnings for our own targets only.
+add_library(navmap_warnings INTERFACE)
+target_compile_options(navmap_warnings INTERFACE
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow -Wconversion>)
+
+add_library(navmap
+  src/io/log_reader.cpp
+  src/io/carmen_reader.cpp
+  src/io/mrpt_reader.cpp
+  src/sim/simulator.cpp
+)
+add_library(navmap::navmap ALIAS navmap)
+target_compile_features(navmap PUBLIC cxx_std_17)
+target_include_directories(navmap PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(navmap
+  PUBLIC Eigen3::Eigen
+  PRIVATE navmap_warnings ZLIB::ZLIB mrpt::obs mrpt::io mrpt::serialization mrpt::poses)
+set_target_properties(navmap PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+                                        EXPORT_NAME navmap)
+
+if(NAVMAP_BUILD_APPS)
+  add_subdirectory(apps)
+endif()
+
+if(NAVMAP_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(test)
+endif()
+
+if(NAVMAP_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+# Install and export: find_package(navmap) + target_link_libraries(app navmap::navmap).
+install(TARGETS navmap EXPORT navmapTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/navmap DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT navmapTargets NAMESPACE navmap:: FILE navmapTargets.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/navmap)
+configure_package_config_file(cmake/navmapConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/navmapConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/navmap)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/navmapConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/navmapConfig.cmake ${PROJECT_BINARY_DIR}/navmapConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/navmap)

@@ -1,0 +1,65 @@
+#pragma once
+/// @file
+/// SE(2) rigid transforms. Naming convention: `T_a_b` maps points expressed in frame b into
+/// frame a, so `T_a_c = T_a_b * T_b_c` and `p_a = T_a_b * p_b`.
+
+#include <Eigen/Core>
+#include <cmath>
+
+namespace navmap {
+
+/// Wraps an angle into (-pi, pi].
+inline double WrapAngle(double angle_rad) {
+  constexpr double kPi = 3.14159265358979323846;
+  double a = std::fmod(angle_rad + kPi, 2.0 * kPi);
+  if (a <= 0.0) a += 2.0 * kPi;
+  return a - kPi;
+}
+
+/// A rigid motion of the plane: rotation by `theta` then translation by (x, y).
+/// Invariant: theta is kept in (-pi, pi].
+class Pose2 {
+ public:
+  Pose2() = default;
+  Pose2(double x, double y, double theta_rad) : x_(x), y_(y), theta_(WrapAngle(theta_rad)) {}
+
+  [[nodiscard]] double x() const { return x_; }
+  [[nodiscard]] double y() const { return y_; }
+  [[nodiscard]] double theta() const { return theta_; }
+  [[nodiscard]] Eigen::Vector2d translation() const { return {x_, y_}; }
+  [[nodiscard]] Eigen::Matrix2d rotation() const {
+    const double c = std::cos(theta_), s = std::sin(theta_);
+    Eigen::Matrix2d r;
+    r << c, -s, s, c;
+    return r;
+  }
+
+  /// Composition: (T_a_b * T_b_c) = T_a_c.
+  [[nodiscard]] Pose2 operator*(const Pose2& T_b_c) const {
+    const double c = std::cos(theta_), s = std::sin(theta_);
+    return {x_ + c * T_b_c.x_ - s * T_b_c.y_, y_ + s * T_b_c.x_ + c * T_b_c.y_,
+            theta_ + T_b_c.theta_};
+  }
+
+  /// Maps a point of frame b into frame a (this is T_a_b).
+  [[nodiscard]] Eigen::Vector2d operator*(const Eigen::Vector2d& p_b) const {
+    const double c = std::cos(theta_), s = std::sin(theta_);
+    return {x_ + c * p_b.x() - s * p_b.y(), y_ + s * p_b.x() + c * p_b.y()};
+  }
+
+  /// T_b_a from T_a_b.
+  [[nodiscard]] Pose2 Inverse() const {
+    const double c = std::cos(theta_), s = std::sin(theta_);
+    return {-c * x_ - s * y_, s * x_ - c * y_, -theta_};
+  }
+
+  /// The motion from this pose to `other`, both in the same frame w: T_this_other = T_w_this^-1 * T_w_other.
+  [[nodiscard]] Pose2 Between(const Pose2& other) const { return Inverse() * other; }
+
+ private:
+  double x_ = 0.0;
+  double y_ = 0.0;
+  double theta_ = 0.0;
+};
+
+}  // namespace navmap

@@ -1,0 +1,110 @@
+#pragma once
+/// @file
+/// One 2D laser scan in the sensor frame: ranges, beam angles, the validity of each beam, its
+/// timestamp, the robot's odometry pose if the log has one, and the sensor model.
+/// Frames: the sensor frame has x forward, y to the left, angles counter-clockwise from x.
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "navmap/geometry/pose2.hpp"
+
+namespace navmap {
+
+/// What the scanner can measure.
+struct SensorModel {
+  double angular_resolution_rad = 0.0;  ///< angle between successive beams, > 0
+  double min_range_m = 0.0;             ///< readings below are invalid
+  double max_range_m = 80.0;            ///< readings at or above are "no return"
+  double range_noise_m = 0.05;          ///< 1-sigma range noise, > 0
+};
+
+/// Why a beam is unusable.
+enum class BeamStatus : std::uint8_t {
+  kValid = 0,
+  kNotFinite,   ///< NaN or infinity
+  kNonPositive, ///< 0 or negative: no return on many scanners
+  kBelowMin,    ///< below SensorModel::min_range_m
+  kMaxRange,    ///< at or beyond SensorModel::max_range_m: no return
+};
+
+inline BeamStatus ClassifyBeam(double range_m, const SensorModel& sensor) {
+  if (!std::isfinite(range_m)) return BeamStatus::kNotFinite;
+  if (range_m <= 0.0) return BeamStatus::kNonPositive;
+  if (range_m < sensor.min_range_m) return BeamStatus::kBelowMin;
+  if (range_m >= sensor.max_range_m) return BeamStatus::kMaxRange;
+  return BeamStatus::kValid;
+}
+
+/// Counts of unusable beams, by reason.
+struct BeamCounts {
+  long not_finite = 0;
+  long non_positive = 0;
+  long below_min = 0;
+  long max_range = 0;
+
+  void Count(BeamStatus s) {
+    switch (s) {
+      case BeamStatus::kNotFinite: ++not_finite; break;
+      case BeamStatus::kNonPositive: ++non_positive; break;
+      case BeamStatus::kBelowMin: ++below_min; break;
+      case BeamStatus::kMaxRange: ++max_range; break;
+      case BeamStatus::kValid: break;
+    }
+  }
+  [[nodiscard]] long total() const { return not_finite + non_positive + below_min + max_range; }
+  BeamCounts& operator+=(const BeamCounts& o) {
+    not_finite += o.not_finite;
+    non_positive += o.non_positive;
+    below_min += o.below_min;
+    max_range += o.max_range;
+    return *this;
+  }
+};
+
+struct Scan {
+  std::vector<double> ranges_m;       ///< one per beam
+  std::vector<double> angles_rad;     ///< beam angles in the sensor frame, increasing
+  std::vector<BeamStatus> status;     ///< validity of each beam, see ClassifyBeam
+  double stamp_s = 0.0;               ///< acquisition time (log time, seconds)
+  std::optional<Pose2> T_odom_robot;  ///< odometry pose of the robot, if the log has one
+  Pose2 T_robot_sensor;               ///< mounting of the sensor on the robot
+  SensorModel sensor;
+  std::string source;                 ///< e.g. "FLASER", "CObservation2DRangeScan"
+
+  [[nodiscard]] std::size_t size() const { return ranges_m.size(); }
+  [[nodiscard]] bool valid(std::size_t i) const { return status[i] == BeamStatus::kValid; }
+  /// The Cartesian point of beam i in the sensor frame.
+  [[nodiscard]] Eigen::Vector2d Point(std::size_t i) const {
+    return {ranges_m[i] * std::cos(angles_rad[i]), ranges_m[i] * std::sin(angles_rad[i])};
+  }
+
+  /// Builds a scan with evenly spaced beams, classifying every range with `sensor`.
+  /// If sensor.angular_resolution_rad is 0 it is set to `increment_rad`.
+  static Scan FromUniform(double start_angle_rad, double increment_rad,
+                          std::vector<double> ranges_m, SensorModel sensor) {
+    Scan scan;
+    if (sensor.angular_resolution_rad <= 0.0) sensor.angular_resolution_rad = std::abs(increment_rad);
+    scan.sensor = sensor;
+    scan.ranges_m = std::move(ranges_m);
+    scan.angles_rad.resize(scan.ranges_m.size());
+    scan.status.resize(scan.ranges_m.size());
+    for (std::size_t i = 0; i < scan.ranges_m.size(); ++i) {
+      scan.angles_rad[i] = start_angle_rad + static_cast<double>(i) * increment_rad;
+      scan.status[i] = ClassifyBeam(scan.ranges_m[i], sensor);
+    }
+    return scan;
+  }
+
+  /// Re-classifies every beam against the current sensor model.
+  void Classify() {
+    status.resize(ranges_m.size());
+    for (std::size_t i = 0; i < ranges_m.size(); ++i) status[i] = ClassifyBeam(ranges_m[i], sensor);
+  }
+};
+
+}  // namespace navmap

@@ -1,0 +1,136 @@
+#pragma once
+/// @file
+/// Parameters of the three segmenters. Every field has a default, a unit and a valid range;
+/// Validate() lists every violation and the segmenters' constructors throw InvalidArgument.
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "navmap/error.hpp"
+
+namespace navmap {
+
+namespace detail {
+inline std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+inline void Check(std::vector<Violation>& out, bool ok, const std::string& field, double value,
+                  const char* rule) {
+  if (!ok || std::isnan(value)) out.push_back({field, Num(value), rule});
+}
+}  // namespace detail
+
+/// A threshold that grows linearly with the range of the point (the paper's improvement):
+/// T(r) = base_m + per_range * r.
+struct RangeThreshold {
+  double base_m = 0.05;    ///< threshold at range 0 [m], > 0
+  double per_range = 0.0;  ///< growth per metre of range [m/m], >= 0
+
+  [[nodiscard]] double At(double range_m) const { return base_m + per_range * range_m; }
+
+  void Validate(const std::string& prefix, std::vector<Violation>& out) const {
+    detail::Check(out, base_m > 0.0, prefix + ".base_m", base_m, "must be > 0");
+    detail::Check(out, per_range >= 0.0, prefix + ".per_range", per_range, "must be >= 0");
+  }
+};
+
+/// Borges & Aldon's adaptive breakpoint detector: successive points p_{n-1}, p_n belong to
+/// different segments when |p_n - p_{n-1}| > r_{n-1} sin(dphi) / sin(lambda - dphi) + 3 sigma_r.
+struct BreakpointParams {
+  bool enabled = true;               ///< apply the rule at all
+  double lambda_rad = 10.0 * 3.14159265358979323846 / 180.0;  ///< worst incidence angle, (dphi, pi/2]
+  double sigma_m = 0.0;              ///< range noise [m]; 0 takes the scan's SensorModel::range_noise_m
+
+  /// The largest gap allowed after a point at range r with beam spacing dphi.
+  [[nodiscard]] double MaxGap(double range_m, double dphi_rad, double sensor_sigma_m) const {
+    const double sigma = sigma_m > 0.0 ? sigma_m : sensor_sigma_m;
+    return range_m * std::sin(dphi_rad) / std::sin(lambda_rad - dphi_rad) + 3.0 * sigma;
+  }
+
+  void Validate(const std::string& prefix, std::vector<Violation>& out) const {
+    detail::Check(out, lambda_rad > 0.0 && lambda_rad <= 1.5707963267948966,
+                  prefix + ".lambda_rad", lambda_rad, "must be in (0, pi/2]");
+    detail::Check(out, sigma_m >= 0.0, prefix + ".sigma_m", sigma_m, "must be >= 0");
+  }
+};
+
+/// Shared post-processing of every candidate segment.
+struct PostParams {
+  int min_points = 5;              ///< fewer points: dropped (counted) [count], >= 2
+  double min_length_m = 0.1;       ///< shorter segments: dropped (counted) [m], >= 0
+  bool trim_mixed_pixels = true;   ///< drop end points far off the line fitted to the others
+  double trim_sigmas = 3.0;        ///< an end point is a mixed pixel beyond this many range sigmas
+                                   ///< (and beyond the segmenter's threshold) [1], > 0
+
+  void Validate(const std::string& prefix, std::vector<Violation>& out) const {
+    detail::Check(out, min_points >= 2, prefix + ".min_points", min_points, "must be >= 2");
+    detail::Check(out, min_length_m >= 0.0, prefix + ".min_length_m", min_length_m,
+                  "must be >= 0");
+    detail::Check(out, trim_sigmas > 0.0, prefix + ".trim_sigmas", trim_sigmas, "must be > 0");
+  }
+};
+
+/// Which successive-range rule ends an SEF segment.
+enum class JumpRule {
+  kRangeDifference,  ///< |r_n - r_{n-1}| > jump.At(min(r_n, r_{n-1})) (the paper's SEF)
+  kBorgesAldon,      ///< Euclidean gap > the adaptive breakpoint bound (anchors.md)
+};
+
+/// Successive Edge Following (paper section 4): works on the ranges; a segment ends where the
+/// difference of successive ranges exceeds a range-adaptive threshold.
+struct SefParams {
+  JumpRule rule = JumpRule::kRangeDifference;  ///< see JumpRule
+  RangeThreshold jump{0.10, 0.03};  ///< range-difference threshold (kRangeDifference)
+  BreakpointParams breakpoint;      ///< the bound used by kBorgesAldon
+  PostParams post;
+
+  [[nodiscard]] std::vector<Violation> Validate() const {
+    std::vector<Violation> out;
+    jump.Validate("SefParams.jump", out);
+    breakpoint.Validate("SefParams.breakpoint", out);
+    post.Validate("SefParams.post", out);
+    return out;
+  }
+};
+
+/// Line Tracking (paper section 4): an incremental least-squares line; a segment ends at n-1
+/// when point n is farther than the threshold from the line fitted so far.
+struct LtParams {
+  RangeThreshold distance{0.06, 0.005};  ///< point-to-line threshold
+  int seed_points = 4;  ///< points taken before the first test (a 2-point line is noise) [count], >= 2
+  BreakpointParams breakpoint;  ///< gaps between successive points also end a segment
+  PostParams post;
+
+  [[nodiscard]] std::vector<Violation> Validate() const {
+    std::vector<Violation> out;
+    distance.Validate("LtParams.distance", out);
+    detail::Check(out, seed_points >= 2, "LtParams.seed_points", seed_points, "must be >= 2");
+    breakpoint.Validate("LtParams.breakpoint", out);
+    post.Validate("LtParams.post", out);
+    return out;
+  }
+};
+
+/// Iterative End Point Fit, split-and-merge (paper section 4, Fig. 6).
+struct IepfParams {
+  RangeThreshold distance{0.06, 0.005};  ///< split when a point is farther than this from the chord
+  bool merge = true;                     ///< merge collinear neighbours after splitting
+  RangeThreshold merge_distance{0.06, 0.005};  ///< merged fit must keep every point within this
+  BreakpointParams breakpoint;           ///< gaps between successive points end a segment
+  PostParams post;
+
+  [[nodiscard]] std::vector<Violation> Validate() const {
+    std::vector<Violation> out;
+    distance.Validate("IepfParams.distance", out);
+    merge_distance.Validate("IepfParams.merge_distance", out);
+    breakpoint.Validate("IepfParams.breakpoint", out);
+    post.Validate("IepfParams.post", out);
+    return out;
+  }
+};
+
+}  // namespace navmap

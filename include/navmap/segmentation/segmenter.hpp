@@ -1,0 +1,101 @@
+#pragma once
+/// @file
+/// One front end for the three segmenters, chosen at run time (for tools and configs).
+
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "navmap/error.hpp"
+#include "navmap/segmentation/iepf.hpp"
+#include "navmap/segmentation/lt.hpp"
+#include "navmap/segmentation/sef.hpp"
+
+namespace navmap {
+
+enum class Algorithm { kSef, kLt, kIepf };
+
+inline const char* ToString(Algorithm a) {
+  switch (a) {
+    case Algorithm::kSef: return "sef";
+    case Algorithm::kLt: return "lt";
+    case Algorithm::kIepf: return "iepf";
+  }
+  return "?";
+}
+
+/// "sef", "lt" or "iepf"; nothing otherwise.
+inline std::optional<Algorithm> ParseAlgorithm(const std::string& name) {
+  if (name == "sef") return Algorithm::kSef;
+  if (name == "lt") return Algorithm::kLt;
+  if (name == "iepf") return Algorithm::kIepf;
+  return std::nullopt;
+}
+
+struct SegmenterParams {
+  Algorithm algorithm = Algorithm::kIepf;  ///< the best maps in the paper
+  SefParams sef;
+  LtParams lt;
+  IepfParams iepf;
+
+  /// The main threshold of the chosen algorithm [m]: SEF's range jump, LT's and IEPF's
+  /// point-to-line distance (and IEPF's merge distance), at range 0.
+  [[nodiscard]] double main_threshold_m() const {
+    switch (algorithm) {
+      case Algorithm::kSef: return sef.jump.base_m;
+      case Algorithm::kLt: return lt.distance.base_m;
+      case Algorithm::kIepf: return iepf.distance.base_m;
+    }
+    return 0.0;
+  }
+  void set_main_threshold_m(double t) {
+    switch (algorithm) {
+      case Algorithm::kSef: sef.jump.base_m = t; break;
+      case Algorithm::kLt: lt.distance.base_m = t; break;
+      case Algorithm::kIepf: iepf.distance.base_m = iepf.merge_distance.base_m = t; break;
+    }
+  }
+};
+
+/// Holds the chosen segmenter; the three phases are exposed for timing (the paper's table).
+class Segmenter {
+ public:
+  explicit Segmenter(const SegmenterParams& params = {}) : algorithm_(params.algorithm), impl_(Make(params)) {}
+
+  [[nodiscard]] Algorithm algorithm() const { return algorithm_; }
+
+  [[nodiscard]] SegmentationResult Run(const Scan& scan) {
+    SegmentationResult out;
+    Run(scan, out);
+    return out;
+  }
+  void Run(const Scan& scan, SegmentationResult& out) {
+    std::visit([&](auto& s) { s.Run(scan, out); }, impl_);
+  }
+  const ScanPoints& Preprocess(const Scan& scan) {
+    return std::visit([&](auto& s) -> const ScanPoints& { return s.Preprocess(scan); }, impl_);
+  }
+  void FindRanges(const ScanPoints& pts, std::vector<BeamRange>& ranges) {
+    std::visit([&](auto& s) { s.FindRanges(pts, ranges); }, impl_);
+  }
+  void Refit(const ScanPoints& pts, const std::vector<BeamRange>& ranges, SegmentationResult& out) {
+    std::visit([&](auto& s) { s.Refit(pts, ranges, out); }, impl_);
+  }
+
+ private:
+  using Impl = std::variant<SefSegmenter, LtSegmenter, IepfSegmenter>;
+  static Impl Make(const SegmenterParams& p) {
+    switch (p.algorithm) {
+      case Algorithm::kSef: return SefSegmenter(p.sef);
+      case Algorithm::kLt: return LtSegmenter(p.lt);
+      case Algorithm::kIepf: break;
+    }
+    return IepfSegmenter(p.iepf);
+  }
+
+  Algorithm algorithm_;
+  Impl impl_;
+};
+
+}  // namespace navmap

@@ -1,0 +1,166 @@
+#pragma once
+/// @file
+/// The machinery shared by the successive segmenters (SEF and LT): a rule decides, beam by
+/// beam, whether the next valid beam continues the current run. The same loop serves the batch
+/// API and the successive API (push beams as they arrive; a segment is emitted as soon as it
+/// is closed), so both produce identical segments by construction.
+
+#include <optional>
+#include <vector>
+
+#include "navmap/error.hpp"
+#include "navmap/segmentation/refit.hpp"
+#include "navmap/segmentation/scan_points.hpp"
+
+namespace navmap {
+
+/// Precomputed Borges-Aldon bound for one scan: max gap = factor * r + offset.
+struct GapBound {
+  double factor = 0.0;
+  double offset_m = 0.0;
+  bool enabled = false;
+
+  static GapBound For(const BreakpointParams& p, double dphi_rad, double sensor_sigma_m) {
+    GapBound g;
+    g.enabled = p.enabled && dphi_rad > 0.0 && dphi_rad < p.lambda_rad;
+    if (!g.enabled) return g;
+    g.factor = std::sin(dphi_rad) / std::sin(p.lambda_rad - dphi_rad);
+    g.offset_m = 3.0 * (p.sigma_m > 0.0 ? p.sigma_m : sensor_sigma_m);
+    return g;
+  }
+  /// True when successive points i-1 and i are too far apart to share a segment.
+  [[nodiscard]] bool Breaks(const ScanPoints& pts, int i) const {
+    if (!enabled) return false;
+    const auto k = static_cast<std::size_t>(i);
+    const double bound = factor * pts.range_m[k - 1] + offset_m;
+    return (pts.xy[k] - pts.xy[k - 1]).squaredNorm() > bound * bound;
+  }
+};
+
+/// Runs a Rule over the beams. Rule provides: Params; explicit Rule(const Params&);
+/// void Prepare(const ScanPoints&); void Start(const ScanPoints&, int i);
+/// bool Accept(const ScanPoints&, int i) (i-1 is the run's last beam; updates the state);
+/// const PostParams& post(); const RangeThreshold& trim_threshold().
+template <class Rule>
+class SuccessiveSegmenter {
+ public:
+  using Params = typename Rule::Params;
+
+  explicit SuccessiveSegmenter(const Params& params = {}) : params_(Checked(params)), rule_(params) {}
+
+  [[nodiscard]] const Params& params() const { return params_; }
+
+  // ---- Batch API ------------------------------------------------------------------------
+  /// Segments a whole scan.
+  [[nodiscard]] SegmentationResult Run(const Scan& scan) {
+    SegmentationResult out;
+    Run(scan, out);
+    return out;
+  }
+  /// Segments a whole scan into `out`, reusing its storage.
+  void Run(const Scan& scan, SegmentationResult& out) {
+    const ScanPoints& pts = Preprocess(scan);
+    FindRanges(pts, ranges_);
+    Refit(pts, ranges_, out);
+  }
+  /// Phase 1 (t_pre): the Cartesian points.
+  const ScanPoints& Preprocess(const Scan& scan) { return pre_.Run(scan); }
+  /// Phase 2 (t_seg): the candidate beam ranges.
+  void FindRanges(const ScanPoints& pts, std::vector<BeamRange>& ranges) {
+    ranges.clear();
+    rule_.Prepare(pts);
+    open_ = false;
+    for (int i = 0; i < pts.size(); ++i) {
+      if (auto closed = Step(pts, i)) ranges.push_back(*closed);
+    }
+    if (auto closed = Close(pts.size() - 1)) ranges.push_back(*closed);
+  }
+  /// Phase 3 (t_post): refit and filter every candidate.
+  void Refit(const ScanPoints& pts, const std::vector<BeamRange>& ranges, SegmentationResult& out) const {
+    out.segments.clear();
+    out.diagnostics = SegmentationDiagnostics{};
+    out.diagnostics.beams = pts.size();
+    out.diagnostics.invalid_beams = pts.invalid;
+    for (const BeamRange& r : ranges) {
+      if (auto s = RefitSegment(pts, r, rule_.post(), rule_.trim_threshold(), out.diagnostics)) {
+        out.segments.push_back(*s);
+      }
+    }
+  }
+
+  // ---- Successive API -------------------------------------------------------------------
+  /// Starts a new scan from `sensor`.
+  void Begin(const SensorModel& sensor) {
+    sensor_ = sensor;
+    stream_ = ScanPoints{};
+    stream_.dphi_rad = sensor.angular_resolution_rad;
+    stream_.sigma_m = sensor.range_noise_m;
+    stream_diag_ = SegmentationDiagnostics{};
+    open_ = false;
+    prepared_ = false;
+    last_angle_rad_ = 0.0;
+  }
+  /// Feeds the next beam (in increasing angle); returns the segment it closed, if any.
+  std::optional<Segment> Push(double range_m, double angle_rad) {
+    const int i = stream_.size();
+    if (stream_.dphi_rad <= 0.0 && i == 1) stream_.dphi_rad = std::abs(angle_rad - last_angle_rad_);
+    last_angle_rad_ = angle_rad;
+    const BeamStatus status = ClassifyBeam(range_m, sensor_);
+    stream_.xy.emplace_back(range_m * std::cos(angle_rad), range_m * std::sin(angle_rad));
+    stream_.range_m.push_back(range_m);
+    stream_.valid.push_back(status == BeamStatus::kValid ? 1 : 0);
+    stream_.invalid.Count(status);
+    ++stream_diag_.beams;
+    stream_diag_.invalid_beams.Count(status);
+    if (!prepared_ && (i >= 1 || stream_.dphi_rad > 0.0)) {
+      rule_.Prepare(stream_);
+      prepared_ = true;
+    }
+    return Emit(Step(stream_, i));
+  }
+  /// Ends the scan; returns the last open segment, if any.
+  std::optional<Segment> End() { return Emit(Close(stream_.size() - 1)); }
+  /// Diagnostics of the scan being streamed.
+  [[nodiscard]] const SegmentationDiagnostics& stream_diagnostics() const { return stream_diag_; }
+
+ private:
+  static const Params& Checked(const Params& p) {
+    ThrowIfInvalid(p.Validate());
+    return p;
+  }
+
+  // Advances the run by beam i; returns the range that beam i closed, if any.
+  std::optional<BeamRange> Step(const ScanPoints& pts, int i) {
+    if (!pts.valid[static_cast<std::size_t>(i)]) return Close(i - 1);
+    if (open_ && rule_.Accept(pts, i)) return std::nullopt;
+    std::optional<BeamRange> closed = Close(i - 1);
+    open_ = true;
+    first_ = i;
+    rule_.Start(pts, i);
+    return closed;
+  }
+  std::optional<BeamRange> Close(int last) {
+    if (!open_) return std::nullopt;
+    open_ = false;
+    return BeamRange{first_, last};
+  }
+  std::optional<Segment> Emit(std::optional<BeamRange> r) {
+    if (!r) return std::nullopt;
+    return RefitSegment(stream_, *r, rule_.post(), rule_.trim_threshold(), stream_diag_);
+  }
+
+  Params params_;
+  Rule rule_;
+  ScanPreprocessor pre_;
+  std::vector<BeamRange> ranges_;
+  bool open_ = false;
+  int first_ = 0;
+  // Successive state.
+  SensorModel sensor_;
+  ScanPoints stream_;
+  SegmentationDiagnostics stream_diag_;
+  bool prepared_ = false;
+  double last_angle_rad_ = 0.0;
+};
+
+}  // namespace navmap

@@ -1,0 +1,46 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Test support: generators and metrics shared by the tests.
+add_library(navmap_test_support INTERFACE)
+target_include_directories(navmap_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(navmap_test_support INTERFACE
+  NAVMAP_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+  NAVMAP_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
+  NAVMAP_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+
+function(navmap_add_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE navmap::navmap navmap_test_support navmap_warnings
+                                        GTest::gtest GTest::gtest_main)
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60)
+endfunction()
+
+navmap_add_test(geometry_test geometry_test.cpp)
+navmap_add_test(scan_test scan_test.cpp)
+navmap_add_test(segmentation_test segmentation_test.cpp)
+navmap_add_test(segmentation_property_test segmentation_property_test.cpp)
+navmap_add_test(segmentation_accuracy_test segmentation_accuracy_test.cpp)
+navmap_add_test(sim_test sim_test.cpp)
+navmap_add_test(io_test io_test.cpp)
+navmap_add_test(readme_example_test readme_example_test.cpp)
+
+# The README's C++ example is this file, verbatim.
+add_test(NAME readme_example_in_readme
+  COMMAND ${CMAKE_COMMAND} -DREADME=${PROJECT_SOURCE_DIR}/README.md
+          -DEXAMPLE=${CMAKE_CURRENT_SOURCE_DIR}/readme_example_test.cpp
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_readme_example.cmake)
+
+if(NAVMAP_BUILD_APPS)
+  add_subdirectory(apps)
+endif()
+
+# A consumer project built against the installed package proves find_package(navmap) works.
+add_test(NAME install_consumer
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
+          -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_work
+          -DGENERATOR=${CMAKE_GENERATOR}
+          -DCXX_FLAGS=${CMAKE_CXX_FLAGS}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
