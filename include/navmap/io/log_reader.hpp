@@ -48,6 +48,8 @@ class LogReader {
   [[nodiscard]] virtual const ReadDiagnostics& diagnostics() const = 0;
   [[nodiscard]] virtual LogFormat format() const = 0;
   [[nodiscard]] virtual const std::string& path() const = 0;
+  /// Fraction of the file consumed so far, in [0, 1], or a negative value if unknown.
+  [[nodiscard]] virtual double progress() const { return -1.0; }
 };
 
 /// Detects the format from the content (gzip or not): CARMEN logs are text, rawlogs binary.

@@ -1,0 +1,130 @@
+#pragma once
+// Command-line options of navmap_segment.
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "navmap/error.hpp"
+#include "navmap/io/log_reader.hpp"
+#include "navmap/io/svg.hpp"
+#include "navmap/segmentation/segmenter.hpp"
+
+namespace navmap_segment {
+
+using navmap::Algorithm;
+using navmap::Scan;
+using navmap::SegmentationResult;
+
+constexpr int kExitOk = 0, kExitRuntime = 1, kExitUsage = 2, kExitInput = 3, kExitStrict = 4;
+
+struct Options {
+  std::string log;
+  navmap::SegmenterParams params;
+  std::string output, summary_json, svg;
+  bool sweep = false, strict = false, print_config = false;
+  int progress = -1;  // -1: when stderr is a terminal
+};
+
+inline void Usage(FILE* f) {
+  std::fprintf(f,
+      "usage: navmap_segment LOG [--algorithm sef|lt|iepf] [--threshold-m T]\n"
+      "                      [--threshold-per-m K] [--output segments.jsonl]\n"
+      "                      [--summary-json summary.json] [--svg picture.svg] [--sweep]\n"
+      "                      [--strict] [--progress|--no-progress] [--print-config]\n"
+      "LOG is a CARMEN log (plain or .gz) or an MRPT rawlog, detected from the content.\n"
+      "  --algorithm       segmenter (default iepf)\n"
+      "  --threshold-m     main threshold at range 0 [m]: SEF range jump, LT/IEPF distance\n"
+      "  --threshold-per-m growth of that threshold per metre of range [m/m]\n"
+      "  --output          JSON Lines, one line per scan, sensor frame, metres\n"
+      "  --summary-json    the table row as one JSON object\n"
+      "  --svg             picture of all segmented scans placed by odometry\n"
+      "  --sweep           vary the threshold (x0.5 .. x2) and report segment-count stability\n"
+      "  --strict          stop at the first corrupt record (exit 4)\n"
+      "  --print-config    print the effective parameters, defaults included, and exit\n");
+}
+
+[[noreturn]] inline void UsageError(const std::string& what) {
+  std::fprintf(stderr, "navmap_segment: error: %s\n", what.c_str());
+  Usage(stderr);
+  std::exit(kExitUsage);
+}
+
+inline double ParseNumber(const std::string& flag, const char* text) {
+  char* end = nullptr;
+  const double v = std::strtod(text, &end);
+  if (end == text || *end != '\0' || !std::isfinite(v)) {
+    UsageError(flag + ": not a number: '" + text + "'");
+  }
+  return v;
+}
+
+inline void SetThresholdSlope(navmap::SegmenterParams& p, double k) {
+  switch (p.algorithm) {
+    case Algorithm::kSef: p.sef.jump.per_range = k; break;
+    case Algorithm::kLt: p.lt.distance.per_range = k; break;
+    case Algorithm::kIepf: p.iepf.distance.per_range = p.iepf.merge_distance.per_range = k; break;
+  }
+}
+
+inline Options ParseArgs(int argc, char** argv) {
+  Options o;
+  double threshold = -1.0, slope = -1.0;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> const char* {
+      if (i + 1 >= argc) UsageError(a + " needs a value");
+      return argv[++i];
+    };
+    if (a == "-h" || a == "--help") {
+      Usage(stdout);
+      std::exit(kExitOk);
+    } else if (a == "--algorithm") {
+      const std::string name = value();
+      const auto alg = navmap::ParseAlgorithm(name);
+      if (!alg) UsageError("--algorithm: unknown algorithm '" + name + "' (sef, lt or iepf)");
+      o.params.algorithm = *alg;
+    } else if (a == "--threshold-m") {
+      threshold = ParseNumber(a, value());
+    } else if (a == "--threshold-per-m") {
+      slope = ParseNumber(a, value());
+    } else if (a == "--output") {
+      o.output = value();
+    } else if (a == "--summary-json") {
+      o.summary_json = value();
+    } else if (a == "--svg") {
+      o.svg = value();
+    } else if (a == "--sweep") {
+      o.sweep = true;
+    } else if (a == "--strict") {
+      o.strict = true;
+    } else if (a == "--progress") {
+      o.progress = 1;
+    } else if (a == "--no-progress") {
+      o.progress = 0;
+    } else if (a == "--print-config") {
+      o.print_config = true;
+    } else if (!a.empty() && a[0] == '-') {
+      UsageError("unknown option " + a);
+    } else if (o.log.empty()) {
+      o.log = a;
+    } else {
+      UsageError("more than one LOG given: " + o.log + ", " + a);
+    }
+  }
+  if (o.log.empty() && !o.print_config) UsageError("no LOG given");
+  if (threshold >= 0.0) o.params.set_main_threshold_m(threshold);
+  if (slope >= 0.0) SetThresholdSlope(o.params, slope);
+  if (o.progress < 0) o.progress = isatty(STDERR_FILENO) ? 1 : 0;
+  return o;
+}
+
+}  // namespace navmap_segment
+
