@@ -41,6 +41,7 @@ add_test(NAME install_consumer
           -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_work
           -DGENERATOR=${CMAKE_GENERATOR}
-          -DCXX_FLAGS=${CMAKE_CXX_FLAGS}
+          "-DCXX_FLAGS=${CMAKE_CXX_FLAGS}"
+          -DDATA=${PROJECT_SOURCE_DIR}/data/sena_telecom_one_loop.rawlog
           -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)

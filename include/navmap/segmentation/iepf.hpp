@@ -7,8 +7,8 @@
 ///    within its threshold. An explicit stack replaces recursion.
 /// 3. Merge: neighbours whose joint total-least-squares line keeps every point within the merge
 ///    threshold become one.
-/// 4. Split points are shared by two ranges; each goes to the side whose line fits it better,
-///    so no point is lost and none is in two segments.
+/// 4. Split points are shared by two ranges; the boundary is moved to where the two lines fit
+///    best, so no point is lost, none is in two segments, and corner points go to their wall.
 /// 5. Refit (shared post-processing): mixed-pixel trimming, least squares, filters.
 
 #include <algorithm>
@@ -81,8 +81,8 @@ class IepfSegmenter {
     inv_split_.resize(pts.range_m.size());
     merge_.resize(pts.range_m.size());
     for (std::size_t i = 0; i < pts.range_m.size(); ++i) {
-      inv_split_[i] = 1.0 / params_.distance.At(pts.range_m[i]);
-      merge_[i] = params_.merge_distance.At(pts.range_m[i]);
+      inv_split_[i] = 1.0 / params_.distance.At(pts.range_m[i], pts.sigma_m);
+      merge_[i] = params_.merge_distance.At(pts.range_m[i], pts.sigma_m);
     }
   }
 
@@ -166,30 +166,47 @@ class IepfSegmenter {
     leaves.resize(out + 1);
   }
 
-  // Neighbours share their split point; it goes to the side whose line fits it better.
+  // Neighbours share their split point. The boundary is placed where it best fits the two
+  // lines: each line is fitted away from the corner, then the split index within a few points
+  // of the shared point that minimises the squared distances of the points around it is taken.
+  // The shared point thus goes to one side, and corner points of the other wall come back.
   void ResolveSharedPoints(const ScanPoints& pts, std::vector<BeamRange>& leaves) const {
+    constexpr int kWindow = 3;
     for (std::size_t i = 0; i + 1 < leaves.size(); ++i) {
       BeamRange& left = leaves[i];
       BeamRange& right = leaves[i + 1];
       if (left.last != right.first) continue;
       const int k = left.last;
-      const double d_left = ResidualWithout(pts, {left.first, k - 1}, k);
-      const double d_right = ResidualWithout(pts, {k + 1, right.last}, k);
-      if (d_left <= d_right) {
-        right.first = k + 1;
-      } else {
-        left.last = k - 1;
+      const Line l_left = CoreLine(pts, {left.first, k - 1}, {left.first, k - kWindow - 1});
+      const Line l_right = CoreLine(pts, {k + 1, right.last}, {k + kWindow + 1, right.last});
+      const int lo = std::max(left.first + 1, k - kWindow);
+      const int hi = std::min(right.last, k + kWindow);
+      int best_split = k + 1;
+      double best_cost = 1e300;
+      for (int split = lo; split <= hi; ++split) {  // left = [.., split - 1], right = [split, ..]
+        double cost = 0.0;
+        for (int j = lo - 1; j <= hi; ++j) {
+          const double d = (j < split ? l_left : l_right).SignedDistance(P(pts, j));
+          cost += d * d;
+        }
+        if (cost < best_cost) {
+          best_cost = cost;
+          best_split = split;
+        }
       }
+      left.last = best_split - 1;
+      right.first = best_split;
     }
     leaves.erase(std::remove_if(leaves.begin(), leaves.end(),
                                 [](const BeamRange& r) { return r.size() <= 0; }),
                  leaves.end());
   }
 
-  // Distance of point k from the line fitted to `r` (infinite if `r` has under 2 points).
-  double ResidualWithout(const ScanPoints& pts, BeamRange r, int k) const {
-    if (r.size() < 2) return r.size() == 1 ? (P(pts, r.first) - P(pts, k)).norm() : 1e300;
-    return MomentsOf(pts, r).Fit().Distance(P(pts, k));
+  // The line of `core` if it has enough points, else of `fallback`, else the chord of it.
+  Line CoreLine(const ScanPoints& pts, BeamRange fallback, BeamRange core) const {
+    const BeamRange r = core.size() >= 3 ? core : fallback;
+    if (r.size() >= 2) return MomentsOf(pts, r).Fit();
+    return Line::Through(P(pts, fallback.first), P(pts, fallback.first) + Eigen::Vector2d(1e-3, 0));
   }
 
   IepfParams params_;

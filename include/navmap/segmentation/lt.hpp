@@ -25,7 +25,7 @@ class LtRule {
     if (gap_.Breaks(pts, i)) return false;
     const auto k = static_cast<std::size_t>(i);
     if (moments_.count() >= p_.seed_points) {
-      const double t = p_.distance.At(pts.range_m[k]);
+      const double t = p_.distance.At(pts.range_m[k], pts.sigma_m);
       if (moments_.SquaredDistanceToFit(pts.xy[k]) > t * t) return false;
     }
     moments_.Add(pts.xy[k]);

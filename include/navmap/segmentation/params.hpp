@@ -3,6 +3,7 @@
 /// Parameters of the three segmenters. Every field has a default, a unit and a valid range;
 /// Validate() lists every violation and the segmenters' constructors throw InvalidArgument.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -24,17 +25,22 @@ inline void Check(std::vector<Violation>& out, bool ok, const std::string& field
 }
 }  // namespace detail
 
-/// A threshold that grows linearly with the range of the point (the paper's improvement):
-/// T(r) = base_m + per_range * r.
+/// A threshold that grows linearly with the range of the point (the paper's improvement),
+/// never below a multiple of the sensor's range noise sigma:
+/// T(r) = max(base_m + per_range * r, noise_sigmas * sigma).
 struct RangeThreshold {
-  double base_m = 0.05;    ///< threshold at range 0 [m], > 0
-  double per_range = 0.0;  ///< growth per metre of range [m/m], >= 0
+  double base_m = 0.05;       ///< threshold at range 0 [m], > 0
+  double per_range = 0.0;     ///< growth per metre of range [m/m], >= 0
+  double noise_sigmas = 3.0;  ///< floor, in range-noise sigmas of the scan's sensor [1], >= 0
 
-  [[nodiscard]] double At(double range_m) const { return base_m + per_range * range_m; }
+  [[nodiscard]] double At(double range_m, double sigma_m) const {
+    return std::max(base_m + per_range * range_m, noise_sigmas * sigma_m);
+  }
 
   void Validate(const std::string& prefix, std::vector<Violation>& out) const {
     detail::Check(out, base_m > 0.0, prefix + ".base_m", base_m, "must be > 0");
     detail::Check(out, per_range >= 0.0, prefix + ".per_range", per_range, "must be >= 0");
+    detail::Check(out, noise_sigmas >= 0.0, prefix + ".noise_sigmas", noise_sigmas, "must be >= 0");
   }
 };
 
@@ -84,7 +90,7 @@ enum class JumpRule {
 /// difference of successive ranges exceeds a range-adaptive threshold.
 struct SefParams {
   JumpRule rule = JumpRule::kRangeDifference;  ///< see JumpRule
-  RangeThreshold jump{0.10, 0.03};  ///< range-difference threshold (kRangeDifference)
+  RangeThreshold jump{0.10, 0.03, 4.0};  ///< range-difference threshold (kRangeDifference)
   BreakpointParams breakpoint;      ///< the bound used by kBorgesAldon
   PostParams post;
 
@@ -100,7 +106,7 @@ struct SefParams {
 /// Line Tracking (paper section 4): an incremental least-squares line; a segment ends at n-1
 /// when point n is farther than the threshold from the line fitted so far.
 struct LtParams {
-  RangeThreshold distance{0.06, 0.005};  ///< point-to-line threshold
+  RangeThreshold distance{0.03, 0.005};  ///< point-to-line threshold
   int seed_points = 4;  ///< points taken before the first test (a 2-point line is noise) [count], >= 2
   BreakpointParams breakpoint;  ///< gaps between successive points also end a segment
   PostParams post;
@@ -117,9 +123,9 @@ struct LtParams {
 
 /// Iterative End Point Fit, split-and-merge (paper section 4, Fig. 6).
 struct IepfParams {
-  RangeThreshold distance{0.06, 0.005};  ///< split when a point is farther than this from the chord
+  RangeThreshold distance{0.03, 0.005};  ///< split when a point is farther than this from the chord
   bool merge = true;                     ///< merge collinear neighbours after splitting
-  RangeThreshold merge_distance{0.06, 0.005};  ///< merged fit must keep every point within this
+  RangeThreshold merge_distance{0.03, 0.005};  ///< merged fit must keep every point within this
   BreakpointParams breakpoint;           ///< gaps between successive points end a segment
   PostParams post;
 

@@ -70,7 +70,7 @@ inline std::optional<Segment> RefitSegment(const ScanPoints& pts, BeamRange rang
     for (int pass = 0; pass < 2 && range.size() > 2; ++pass) {
       const auto limit = [&](int i) {
         return std::max(post.trim_sigmas * pts.sigma_m,
-                        threshold.At(pts.range_m[static_cast<std::size_t>(i)]));
+                        threshold.At(pts.range_m[static_cast<std::size_t>(i)], pts.sigma_m));
       };
       const bool trim_first = line.Distance(at(range.first)) > limit(range.first);
       const bool trim_last = line.Distance(at(range.last)) > limit(range.last);

@@ -28,14 +28,14 @@ class SefRule {
     if (p_.rule == JumpRule::kBorgesAldon) return !gap_.Breaks(pts, i);
     const double r0 = pts.range_m[static_cast<std::size_t>(i - 1)];
     const double r1 = pts.range_m[static_cast<std::size_t>(i)];
-    return std::abs(r1 - r0) <= p_.jump.At(std::min(r0, r1));
+    return std::abs(r1 - r0) <= p_.jump.At(std::min(r0, r1), pts.sigma_m);
   }
   [[nodiscard]] const PostParams& post() const { return p_.post; }
   /// SEF has no line threshold: mixed pixels are judged by the noise bound alone.
   [[nodiscard]] const RangeThreshold& trim_threshold() const { return kNoThreshold; }
 
  private:
-  static inline const RangeThreshold kNoThreshold{1e-9, 0.0};
+  static inline const RangeThreshold kNoThreshold{1e-9, 0.0, 0.0};
   SefParams p_;
   GapBound gap_;
 };

@@ -1,0 +1,5 @@
+cmake_minimum_required(VERSION 3.22)
+project(navmap_consumer LANGUAGES CXX)
+find_package(navmap REQUIRED)
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE navmap::navmap)

@@ -1,0 +1,231 @@
+// Seeded property tests of the segmenters on simulated scans: rigid motion, disjointness,
+// fit residuals, streaming equals batch. Each failure names its seed.
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "navmap/segmentation/segmenter.hpp"
+#include "navmap/sim/simulator.hpp"
+#include "navmap/sim/world.hpp"
+
+namespace navmap {
+namespace {
+
+constexpr int kWorlds = 6;
+constexpr int kPosesPerWorld = 8;
+
+struct Case {
+  sim::SimulatedScan sim;
+  std::string trace;
+};
+
+// Simulated scans of seeded random worlds, with dropouts and mixed pixels, both presets.
+std::vector<Case> Cases() {
+  std::vector<Case> cases;
+  for (int preset = 0; preset < 2; ++preset) {
+    sim::SimSensorParams sp = preset == 0 ? sim::SickPls() : sim::HokuyoUtm30lx();
+    sp.dropout_probability = 0.01;
+    sp.mixed_pixel_probability = 0.5;
+    const sim::Simulator simulator(sp);
+    for (std::uint64_t w = 1; w <= kWorlds; ++w) {
+      const sim::World world = sim::RandomWorld(sim::RandomWorldParams{}, w);
+      const auto poses = sim::SampleFreePoses(world, kPosesPerWorld, 100 + w);
+      for (std::size_t k = 0; k < poses.size(); ++k) {
+        const std::uint64_t seed = 1000 * w + k;
+        cases.push_back({simulator.Simulate(world, poses[k], seed),
+                         sp.name + " world seed " + std::to_string(w) + " pose " +
+                             std::to_string(k) + " noise seed " + std::to_string(seed)});
+      }
+    }
+  }
+  return cases;
+}
+
+const std::vector<Case>& AllCases() {
+  static const std::vector<Case> cases = Cases();
+  return cases;
+}
+
+sim::World Moved(const sim::World& world, const Pose2& G) {
+  sim::World out;
+  for (const sim::Wall& w : world.walls()) out.AddWall(G * w.start, G * w.end);
+  return out;
+}
+
+SegmenterParams For(Algorithm a) {
+  SegmenterParams p;
+  p.algorithm = a;
+  return p;
+}
+
+class SegmenterProperty : public ::testing::TestWithParam<Algorithm> {};
+
+TEST_P(SegmenterProperty, EveryPointInAtMostOneSegment) {
+  Segmenter seg(For(GetParam()));
+  for (const Case& c : AllCases()) {
+    SCOPED_TRACE(c.trace);
+    const SegmentationResult r = seg.Run(c.sim.scan);
+    int prev_last = -1;
+    long points = 0;
+    for (const Segment& s : r.segments) {
+      EXPECT_GT(s.first_beam, prev_last);
+      EXPECT_LE(s.first_beam, s.last_beam);
+      EXPECT_EQ(s.num_points, s.last_beam - s.first_beam + 1);
+      for (int i = s.first_beam; i <= s.last_beam; ++i) {
+        EXPECT_TRUE(c.sim.scan.valid(static_cast<std::size_t>(i))) << "invalid beam " << i;
+      }
+      prev_last = s.last_beam;
+      points += s.num_points;
+    }
+    EXPECT_EQ(points, r.diagnostics.points_in_segments);
+    // Nothing is lost silently: every beam is in a segment, invalid, trimmed or dropped.
+    EXPECT_EQ(r.diagnostics.points_in_segments + r.diagnostics.points_dropped +
+                  r.diagnostics.points_trimmed + r.diagnostics.invalid_beams.total(),
+              static_cast<long>(c.sim.scan.size()));
+  }
+}
+
+// True when b's segments are a's rotated by R, beam for beam.
+bool Rotated(const SegmentationResult& a, const SegmentationResult& b, const Pose2& R) {
+  if (a.segments.size() != b.segments.size()) return false;
+  for (std::size_t i = 0; i < a.segments.size(); ++i) {
+    if (a.segments[i].first_beam != b.segments[i].first_beam ||
+        a.segments[i].last_beam != b.segments[i].last_beam ||
+        (R * a.segments[i].start - b.segments[i].start).norm() > 1e-9 ||
+        (R * a.segments[i].end - b.segments[i].end).norm() > 1e-9) {
+      return false;
+    }
+  }
+  return true;
+}
+
+TEST_P(SegmenterProperty, RotatingTheBeamsRotatesTheSegments) {
+  // Rotating every beam rotates the segments exactly, except where a decision lies within
+  // rounding of its threshold (the rotated points differ in the last bits): such flips must be
+  // rare and move one boundary or one segment at most.
+  Segmenter seg(For(GetParam()));
+  int cases = 0, flipped = 0;
+  for (const Case& c : AllCases()) {
+    for (double turn : {0.3, -1.2, 3.0}) {
+      SCOPED_TRACE(c.trace + ", turn " + std::to_string(turn));
+      Scan turned = c.sim.scan;
+      for (double& a : turned.angles_rad) a += turn;
+      const SegmentationResult r0 = seg.Run(c.sim.scan);
+      const SegmentationResult r1 = seg.Run(turned);
+      ++cases;
+      if (Rotated(r0, r1, Pose2(0.0, 0.0, turn))) continue;
+      ++flipped;
+      EXPECT_LE(std::abs(static_cast<long>(r0.segments.size()) - static_cast<long>(r1.segments.size())), 1);
+    }
+  }
+  EXPECT_LE(flipped, cases / 30) << flipped << " of " << cases << " rotated scans differ";
+}
+
+TEST_P(SegmenterProperty, MovingTheWorldMovesTheSegmentsTheSameWay) {
+  // The same world seen from T_world_sensor and, moved by G, from G * T_world_sensor gives the
+  // same scan; the segments placed in the world frame move by G.
+  Segmenter seg(For(GetParam()));
+  const sim::Simulator simulator(sim::SickPls());
+  const Pose2 G(3.7, -12.5, 2.1);
+  for (std::uint64_t w = 1; w <= 3; ++w) {
+    const sim::World world = sim::RandomWorld(sim::RandomWorldParams{}, w);
+    const sim::World moved = Moved(world, G);
+    for (const Pose2& T : sim::SampleFreePoses(world, 5, 7 * w)) {
+      SCOPED_TRACE("world seed " + std::to_string(w));
+      const SegmentationResult a = seg.Run(simulator.Simulate(world, T, w).scan);
+      const SegmentationResult b = seg.Run(simulator.Simulate(moved, G * T, w).scan);
+      ASSERT_EQ(a.segments.size(), b.segments.size());
+      for (std::size_t i = 0; i < a.segments.size(); ++i) {
+        EXPECT_LT((G * (T * a.segments[i].start) - (G * T) * b.segments[i].start).norm(), 1e-6);
+        EXPECT_LT((G * (T * a.segments[i].end) - (G * T) * b.segments[i].end).norm(), 1e-6);
+      }
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(AllAlgorithms, SegmenterProperty,
+                         ::testing::Values(Algorithm::kSef, Algorithm::kLt, Algorithm::kIepf),
+                         [](const auto& param_info) { return std::string(ToString(param_info.param)); });
+
+TEST(SegmenterProperty, IepfResidualsWithinThreshold) {
+  IepfSegmenter iepf;
+  const RangeThreshold& t = iepf.params().distance;
+  for (const Case& c : AllCases()) {
+    SCOPED_TRACE(c.trace);
+    for (const Segment& s : iepf.Run(c.sim.scan).segments) {
+      double r_max = 0.0;
+      for (int i = s.first_beam; i <= s.last_beam; ++i) {
+        r_max = std::max(r_max, c.sim.scan.ranges_m[static_cast<std::size_t>(i)]);
+      }
+      EXPECT_LE(s.max_residual_m, t.At(r_max, c.sim.scan.sensor.range_noise_m)) << "beams " << s.first_beam << ".." << s.last_beam;
+      EXPECT_LE(s.mean_residual_m, s.max_residual_m);
+    }
+  }
+}
+
+TEST(SegmenterProperty, LtResidualsNearThreshold) {
+  // LT tests each point against the line fitted before it; the final refit of all points may
+  // move the line, so the bound is the threshold plus a quarter (measured worst here: 1.15-1.2 T).
+  LtSegmenter lt;
+  const RangeThreshold& t = lt.params().distance;
+  for (const Case& c : AllCases()) {
+    SCOPED_TRACE(c.trace);
+    for (const Segment& s : lt.Run(c.sim.scan).segments) {
+      double r_max = 0.0;
+      for (int i = s.first_beam; i <= s.last_beam; ++i) {
+        r_max = std::max(r_max, c.sim.scan.ranges_m[static_cast<std::size_t>(i)]);
+      }
+      EXPECT_LE(s.max_residual_m, 1.25 * t.At(r_max, c.sim.scan.sensor.range_noise_m))
+          << "beams " << s.first_beam << ".." << s.last_beam;
+    }
+  }
+}
+
+template <class Segmenter>
+void ExpectStreamingEqualsBatch(Segmenter& seg) {
+  for (const Case& c : AllCases()) {
+    SCOPED_TRACE(c.trace);
+    const Scan& scan = c.sim.scan;
+    const SegmentationResult batch = seg.Run(scan);
+    std::vector<Segment> streamed;
+    seg.Begin(scan.sensor);
+    for (std::size_t i = 0; i < scan.size(); ++i) {
+      if (auto s = seg.Push(scan.ranges_m[i], scan.angles_rad[i])) {
+        // Emitted as soon as closed: its last beam is at most the beam just pushed.
+        EXPECT_LT(s->last_beam, static_cast<int>(i));
+        streamed.push_back(*s);
+      }
+    }
+    if (auto s = seg.End()) streamed.push_back(*s);
+    ASSERT_EQ(streamed.size(), batch.segments.size());
+    for (std::size_t i = 0; i < streamed.size(); ++i) {
+      EXPECT_EQ(streamed[i].first_beam, batch.segments[i].first_beam);
+      EXPECT_EQ(streamed[i].last_beam, batch.segments[i].last_beam);
+      EXPECT_EQ(streamed[i].start, batch.segments[i].start);
+      EXPECT_EQ(streamed[i].end, batch.segments[i].end);
+      EXPECT_EQ(streamed[i].covariance, batch.segments[i].covariance);
+    }
+    const SegmentationDiagnostics& d = seg.stream_diagnostics();
+    EXPECT_EQ(d.segments, batch.diagnostics.segments);
+    EXPECT_EQ(d.points_trimmed, batch.diagnostics.points_trimmed);
+    EXPECT_EQ(d.invalid_beams.total(), batch.diagnostics.invalid_beams.total());
+  }
+}
+
+TEST(SegmenterProperty, SefStreamingEqualsBatch) {
+  SefSegmenter sef;
+  ExpectStreamingEqualsBatch(sef);
+  SefParams ba;
+  ba.rule = JumpRule::kBorgesAldon;
+  SefSegmenter sef_ba(ba);
+  ExpectStreamingEqualsBatch(sef_ba);
+}
+
+TEST(SegmenterProperty, LtStreamingEqualsBatch) {
+  LtSegmenter lt;
+  ExpectStreamingEqualsBatch(lt);
+}
+
+}  // namespace
+}  // namespace navmap
