@@ -23,7 +23,10 @@ navmap_add_test(segmentation_property_test segmentation_property_test.cpp)
 navmap_add_test(segmentation_accuracy_test segmentation_accuracy_test.cpp)
 navmap_add_test(sim_test sim_test.cpp)
 navmap_add_test(io_test io_test.cpp)
-navmap_add_test(readme_example_test readme_example_test.cpp)
+# The README's example is a plain program (no GoogleTest), run as a test.
+add_executable(readme_example_test readme_example_test.cpp)
+target_link_libraries(readme_example_test PRIVATE navmap::navmap navmap_test_support)
+add_test(NAME readme_example COMMAND readme_example_test)
 
 # The README's C++ example is this file, verbatim.
 add_test(NAME readme_example_in_readme

@@ -20,7 +20,7 @@ class Line {
 
   /// From any (a, b, c) with (a, b) != 0; normalises so that a^2 + b^2 = 1 (eq. 8).
   static Line FromImplicit(double a, double b, double c) {
-    const double n = std::hypot(a, b);
+    const double n = std::sqrt(a * a + b * b);
     return Line(a / n, b / n, c / n);
   }
 

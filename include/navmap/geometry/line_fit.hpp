@@ -6,6 +6,7 @@
 /// its explicit-slope singularity.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 
 #include "navmap/geometry/line.hpp"
@@ -17,12 +18,39 @@ using LineCovariance = Eigen::Matrix2d;
 
 class LineMoments {
  public:
+  /// The moments of n contiguous points in one pass. Sums are taken relative to the first
+  /// point (shifted data), so they stay well conditioned far from the origin, and no division
+  /// is needed per point.
+  static LineMoments Of(const Eigen::Vector2d* points, long n) {
+    LineMoments m;
+    if (n <= 0) return m;
+    const double ox = points[0].x(), oy = points[0].y();
+    double sx = 0.0, sy = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0;
+    for (long i = 0; i < n; ++i) {
+      const double dx = points[i].x() - ox, dy = points[i].y() - oy;
+      sx += dx;
+      sy += dy;
+      sxx += dx * dx;
+      syy += dy * dy;
+      sxy += dx * dy;
+    }
+    const double inv_n = 1.0 / static_cast<double>(n);
+    m.n_ = n;
+    m.mean_x_ = ox + sx * inv_n;
+    m.mean_y_ = oy + sy * inv_n;
+    m.sxx_ = std::max(0.0, sxx - sx * sx * inv_n);
+    m.syy_ = std::max(0.0, syy - sy * sy * inv_n);
+    m.sxy_ = sxy - sx * sy * inv_n;
+    return m;
+  }
+
   void Add(const Eigen::Vector2d& p) {
     ++n_;
     const double dx = p.x() - mean_x_;
     const double dy = p.y() - mean_y_;
-    mean_x_ += dx / static_cast<double>(n_);
-    mean_y_ += dy / static_cast<double>(n_);
+    const double inv_n = 1.0 / static_cast<double>(n_);
+    mean_x_ += dx * inv_n;
+    mean_y_ += dy * inv_n;
     sxx_ += dx * (p.x() - mean_x_);
     syy_ += dy * (p.y() - mean_y_);
     sxy_ += dx * (p.y() - mean_y_);
@@ -52,27 +80,21 @@ class LineMoments {
   [[nodiscard]] Eigen::Vector2d centroid() const { return {mean_x_, mean_y_}; }
 
   /// The total-least-squares line (needs count() >= 2 and points not all equal), with its
-  /// normal facing away from the origin of the points' frame.
+  /// normal facing away from the origin of the points' frame. The normal is the minor
+  /// eigenvector of the scatter matrix, found without trigonometry.
   [[nodiscard]] Line Fit() const {
-    // Normal angle minimising sum((p - mean) . n)^2: alpha = atan2(-2 Sxy, Syy - Sxx) / 2.
-    const double alpha = 0.5 * std::atan2(-2.0 * sxy_, syy_ - sxx_);
-    const double a = std::cos(alpha), b = std::sin(alpha);
-    return Line::FromImplicit(a, b, -(a * mean_x_ + b * mean_y_)).FacingAwayFrom({0.0, 0.0});
+    const Eigen::Vector2d n = MinorAxis();
+    return Line::FromImplicit(n.x(), n.y(), -(n.x() * mean_x_ + n.y() * mean_y_))
+        .FacingAwayFrom({0.0, 0.0});
   }
 
   /// Squared distance of p from the total-least-squares line of the points so far, without
   /// trigonometry (the normal is the scatter matrix's minor eigenvector). 0 if undefined.
   [[nodiscard]] double SquaredDistanceToFit(const Eigen::Vector2d& p) const {
-    const double half_diff = 0.5 * (sxx_ - syy_);
-    const double lambda = 0.5 * (sxx_ + syy_) - std::sqrt(half_diff * half_diff + sxy_ * sxy_);
-    // Two candidate eigenvectors; the larger one is the better conditioned.
-    const double v1x = sxy_, v1y = lambda - sxx_;
-    const double v2x = lambda - syy_, v2y = sxy_;
-    const double n1 = v1x * v1x + v1y * v1y, n2 = v2x * v2x + v2y * v2y;
-    const bool first = n1 >= n2;
-    const double nx = first ? v1x : v2x, ny = first ? v1y : v2y, nn = first ? n1 : n2;
+    const Eigen::Vector2d n = MinorAxis();
+    const double nn = n.squaredNorm();
     if (nn <= 0.0) return 0.0;
-    const double d = nx * (p.x() - mean_x_) + ny * (p.y() - mean_y_);
+    const double d = n.x() * (p.x() - mean_x_) + n.y() * (p.y() - mean_y_);
     return d * d / nn;
   }
 
@@ -100,6 +122,17 @@ class LineMoments {
   }
 
  private:
+  // An (unnormalised) eigenvector of the smallest eigenvalue of [[Sxx, Sxy], [Sxy, Syy]]: of
+  // the two candidate forms the longer one is the better conditioned. Zero when the scatter is
+  // isotropic (no direction), in which case an arbitrary axis is returned by Fit().
+  [[nodiscard]] Eigen::Vector2d MinorAxis() const {
+    const double half_diff = 0.5 * (sxx_ - syy_);
+    const double lambda = 0.5 * (sxx_ + syy_) - std::sqrt(half_diff * half_diff + sxy_ * sxy_);
+    const Eigen::Vector2d v1(sxy_, lambda - sxx_), v2(lambda - syy_, sxy_);
+    const Eigen::Vector2d& v = v1.squaredNorm() >= v2.squaredNorm() ? v1 : v2;
+    return v.squaredNorm() > 0.0 ? v : Eigen::Vector2d(0.0, 1.0);
+  }
+
   long n_ = 0;
   double mean_x_ = 0.0, mean_y_ = 0.0;
   double sxx_ = 0.0, syy_ = 0.0, sxy_ = 0.0;

@@ -49,9 +49,25 @@ struct SegmentationResult {
 
 /// The total-least-squares moments of the points in `range`.
 inline LineMoments MomentsOf(const ScanPoints& pts, BeamRange range) {
-  LineMoments m;
-  for (int i = range.first; i <= range.last; ++i) m.Add(pts.xy[static_cast<std::size_t>(i)]);
-  return m;
+  if (range.size() <= 0) return LineMoments();
+  return LineMoments::Of(pts.xy.data() + range.first, range.size());
+}
+
+/// Mean and max distance of the points of `range` from segment `s` (clamped to its ends).
+inline void Residuals(const ScanPoints& pts, BeamRange range, Segment& s) {
+  const Eigen::Vector2d d = s.end - s.start;
+  const double len2 = d.squaredNorm();
+  double sum = 0.0, worst = 0.0;
+  for (int i = range.first; i <= range.last; ++i) {
+    const Eigen::Vector2d& p = pts.xy[static_cast<std::size_t>(i)];
+    const double t = (p - s.start).dot(d);
+    // Inside the ends the distance is the line's (no square root); beyond, the end point's.
+    const double dist = t >= 0.0 && t <= len2 ? std::abs(s.line.SignedDistance(p)) : s.DistanceTo(p);
+    sum += dist;
+    worst = std::max(worst, dist);
+  }
+  s.mean_residual_m = sum / range.size();
+  s.max_residual_m = worst;
 }
 
 /// Refits one candidate range of valid beams into a segment, or returns nothing (counted in
@@ -99,14 +115,7 @@ inline std::optional<Segment> RefitSegment(const ScanPoints& pts, BeamRange rang
   s.num_points = range.size();
   s.first_beam = range.first;
   s.last_beam = range.last;
-  double sum = 0.0, worst = 0.0;
-  for (int i = range.first; i <= range.last; ++i) {
-    const double d = s.DistanceTo(at(i));
-    sum += d;
-    worst = std::max(worst, d);
-  }
-  s.mean_residual_m = sum / s.num_points;
-  s.max_residual_m = worst;
+  Residuals(pts, range, s);
   // Point noise: the sensor's, or the residual scatter if that is larger (model misfit).
   const double dof = std::max(1, s.num_points - 2);
   const double sigma2 = std::max(pts.sigma_m * pts.sigma_m, m.SquaredResidualSum(line) / dof);

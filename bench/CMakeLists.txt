@@ -1,0 +1,6 @@
+find_package(benchmark REQUIRED)
+add_executable(segment_bench segment_bench.cpp)
+target_link_libraries(segment_bench PRIVATE navmap::navmap navmap_warnings benchmark::benchmark)
+target_include_directories(segment_bench PRIVATE ${PROJECT_SOURCE_DIR}/test)
+target_compile_definitions(segment_bench PRIVATE NAVMAP_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+                                                 NAVMAP_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
