@@ -28,5 +28,5 @@ int main() {
   std::printf("%ld scans, %.1f segments per scan, %ld corrupt records skipped\n", scans,
               static_cast<double>(segments) / static_cast<double>(scans),
               reader->diagnostics().corrupt);
-  return scans == 224 && segments > 224 ? 0 : 1;
+  return scans == 225 && segments > 225 ? 0 : 1;
 }

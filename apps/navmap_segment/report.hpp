@@ -45,7 +45,8 @@ inline void PrintOutputs(FILE* f, const Options& opt) {
 }
 
 inline void PrintThreshold(FILE* f, const char* name, const navmap::RangeThreshold& t) {
-  std::fprintf(f, "  %s: base_m %.6g, per_range %.6g\n", name, t.base_m, t.per_range);
+  std::fprintf(f, "  %s: base_m %.6g, per_range %.6g, noise_sigmas %.6g\n", name, t.base_m,
+               t.per_range, t.noise_sigmas);
 }
 inline void PrintBreakpoint(FILE* f, const navmap::BreakpointParams& b) {
   std::fprintf(f, "  breakpoint: enabled %d, lambda_rad %.6g, sigma_m %.6g (0: sensor's)\n",

@@ -49,11 +49,22 @@ struct SegmenterParams {
     }
     return 0.0;
   }
+  /// Sets the main threshold to exactly `t` at range 0 (the range growth stays): the noise
+  /// floor is switched off, so T is what the caller asked for, as in the paper's tables.
   void set_main_threshold_m(double t) {
     switch (algorithm) {
-      case Algorithm::kSef: sef.jump.base_m = t; break;
-      case Algorithm::kLt: lt.distance.base_m = t; break;
-      case Algorithm::kIepf: iepf.distance.base_m = iepf.merge_distance.base_m = t; break;
+      case Algorithm::kSef:
+        sef.jump.base_m = t;
+        sef.jump.noise_sigmas = 0.0;
+        break;
+      case Algorithm::kLt:
+        lt.distance.base_m = t;
+        lt.distance.noise_sigmas = 0.0;
+        break;
+      case Algorithm::kIepf:
+        iepf.distance.base_m = iepf.merge_distance.base_m = t;
+        iepf.distance.noise_sigmas = iepf.merge_distance.noise_sigmas = 0.0;
+        break;
     }
   }
 };

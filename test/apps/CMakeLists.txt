@@ -1,0 +1,11 @@
+# Command-line tests of navmap_segment: real runs on the embedded log, usage errors, corrupt
+# input, --strict. Outputs go to the build tree.
+set(seg $<TARGET_FILE:navmap_segment>)
+set(log ${PROJECT_SOURCE_DIR}/data/sena_telecom_one_loop.rawlog)
+set(out ${CMAKE_CURRENT_BINARY_DIR})
+
+add_test(NAME navmap_segment_cli
+  COMMAND ${CMAKE_COMMAND} -DTOOL=${seg} -DLOG=${log} -DOUT=${out}
+          -DSHARED=${PROJECT_SOURCE_DIR}/../shared/data
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/navmap_segment_cli.cmake)
+set_tests_properties(navmap_segment_cli PROPERTIES TIMEOUT 300)
