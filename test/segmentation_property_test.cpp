@@ -148,16 +148,22 @@ INSTANTIATE_TEST_SUITE_P(AllAlgorithms, SegmenterProperty,
                          ::testing::Values(Algorithm::kSef, Algorithm::kLt, Algorithm::kIepf),
                          [](const auto& param_info) { return std::string(ToString(param_info.param)); });
 
+// The largest range among the beams of `s`: where its threshold is largest.
+double MaxRange(const Scan& scan, const Segment& s) {
+  double r_max = 0.0;
+  for (int i = s.first_beam; i <= s.last_beam; ++i) {
+    r_max = std::max(r_max, scan.ranges_m[static_cast<std::size_t>(i)]);
+  }
+  return r_max;
+}
+
 TEST(SegmenterProperty, IepfResidualsWithinThreshold) {
   IepfSegmenter iepf;
   const RangeThreshold& t = iepf.params().distance;
   for (const Case& c : AllCases()) {
     SCOPED_TRACE(c.trace);
     for (const Segment& s : iepf.Run(c.sim.scan).segments) {
-      double r_max = 0.0;
-      for (int i = s.first_beam; i <= s.last_beam; ++i) {
-        r_max = std::max(r_max, c.sim.scan.ranges_m[static_cast<std::size_t>(i)]);
-      }
+      const double r_max = MaxRange(c.sim.scan, s);
       EXPECT_LE(s.max_residual_m, t.At(r_max, c.sim.scan.sensor.range_noise_m)) << "beams " << s.first_beam << ".." << s.last_beam;
       EXPECT_LE(s.mean_residual_m, s.max_residual_m);
     }
@@ -172,10 +178,7 @@ TEST(SegmenterProperty, LtResidualsNearThreshold) {
   for (const Case& c : AllCases()) {
     SCOPED_TRACE(c.trace);
     for (const Segment& s : lt.Run(c.sim.scan).segments) {
-      double r_max = 0.0;
-      for (int i = s.first_beam; i <= s.last_beam; ++i) {
-        r_max = std::max(r_max, c.sim.scan.ranges_m[static_cast<std::size_t>(i)]);
-      }
+      const double r_max = MaxRange(c.sim.scan, s);
       EXPECT_LE(s.max_residual_m, 1.25 * t.At(r_max, c.sim.scan.sensor.range_noise_m))
           << "beams " << s.first_beam << ".." << s.last_beam;
     }
