@@ -131,6 +131,25 @@ TEST(LineMoments, MergeEqualsSequentialAdds) {
   EXPECT_NEAR(a.Fit().rho(), all.Fit().rho(), 1e-12);
 }
 
+TEST(LineMoments, RemoveUndoesAdd) {
+  std::mt19937_64 rng(17);
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::vector<Eigen::Vector2d> pts;
+  for (int i = 0; i < 30; ++i) pts.emplace_back(100.0 + n(rng), -50.0 + 0.2 * i + 0.05 * n(rng));
+  LineMoments all = LineMoments::Of(pts.data(), 30);
+  all.Remove(pts.front());
+  all.Remove(pts.back());
+  const LineMoments inner = LineMoments::Of(pts.data() + 1, 28);
+  EXPECT_EQ(all.count(), 28);
+  EXPECT_LT((all.centroid() - inner.centroid()).norm(), 1e-10);
+  EXPECT_NEAR(WrapAngle(all.Fit().alpha() - inner.Fit().alpha()), 0.0, 1e-9);
+  EXPECT_NEAR(all.Fit().rho(), inner.Fit().rho(), 1e-8);
+  LineMoments one;
+  one.Add(pts[0]);
+  one.Remove(pts[0]);
+  EXPECT_EQ(one.count(), 0);
+}
+
 TEST(LineMoments, SquaredDistanceToFitMatchesFittedLine) {
   std::mt19937_64 rng(5);
   std::normal_distribution<double> n(0.0, 0.05);

@@ -22,22 +22,30 @@ class LineMoments {
   /// point (shifted data), so they stay well conditioned far from the origin, and no division
   /// is needed per point.
   static LineMoments Of(const Eigen::Vector2d* points, long n) {
-    LineMoments m;
-    if (n <= 0) return m;
-    const double ox = points[0].x(), oy = points[0].y();
+    if (n <= 0) return LineMoments();
+    const Eigen::Vector2d o = points[0];
     double sx = 0.0, sy = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0;
     for (long i = 0; i < n; ++i) {
-      const double dx = points[i].x() - ox, dy = points[i].y() - oy;
+      const double dx = points[i].x() - o.x(), dy = points[i].y() - o.y();
       sx += dx;
       sy += dy;
       sxx += dx * dx;
       syy += dy * dy;
       sxy += dx * dy;
     }
+    return FromShiftedSums(n, o, sx, sy, sxx, syy, sxy);
+  }
+
+  /// Moments from raw sums over n points taken relative to an origin o: sum of (p - o), of
+  /// (x - ox)^2, (y - oy)^2 and (x - ox)(y - oy).
+  static LineMoments FromShiftedSums(long n, const Eigen::Vector2d& o, double sx, double sy,
+                                     double sxx, double syy, double sxy) {
+    LineMoments m;
+    if (n <= 0) return m;
     const double inv_n = 1.0 / static_cast<double>(n);
     m.n_ = n;
-    m.mean_x_ = ox + sx * inv_n;
-    m.mean_y_ = oy + sy * inv_n;
+    m.mean_x_ = o.x() + sx * inv_n;
+    m.mean_y_ = o.y() + sy * inv_n;
     m.sxx_ = std::max(0.0, sxx - sx * sx * inv_n);
     m.syy_ = std::max(0.0, syy - sy * sy * inv_n);
     m.sxy_ = sxy - sx * sy * inv_n;
@@ -54,6 +62,23 @@ class LineMoments {
     sxx_ += dx * (p.x() - mean_x_);
     syy_ += dy * (p.y() - mean_y_);
     sxy_ += dx * (p.y() - mean_y_);
+  }
+
+  /// Removes a point that was added before (the reverse Welford update), in O(1).
+  void Remove(const Eigen::Vector2d& p) {
+    if (n_ <= 1) {
+      Clear();
+      return;
+    }
+    const double n_old = static_cast<double>(n_);
+    const double new_mean_x = (n_old * mean_x_ - p.x()) / (n_old - 1.0);
+    const double new_mean_y = (n_old * mean_y_ - p.y()) / (n_old - 1.0);
+    sxx_ = std::max(0.0, sxx_ - (p.x() - mean_x_) * (p.x() - new_mean_x));
+    syy_ = std::max(0.0, syy_ - (p.y() - mean_y_) * (p.y() - new_mean_y));
+    sxy_ -= (p.x() - mean_x_) * (p.y() - new_mean_y);
+    mean_x_ = new_mean_x;
+    mean_y_ = new_mean_y;
+    --n_;
   }
 
   /// Combines the moments of two disjoint point sets (Chan et al. parallel update).

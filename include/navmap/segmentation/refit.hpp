@@ -77,6 +77,12 @@ inline std::optional<Segment> RefitSegment(const ScanPoints& pts, BeamRange rang
                                            const PostParams& post, const RangeThreshold& threshold,
                                            SegmentationDiagnostics& diag) {
   ++diag.candidates;
+  // Trimming only removes points: a candidate already too small is dropped before any fit.
+  if (range.size() < post.min_points) {
+    ++diag.dropped_few_points;
+    diag.points_dropped += std::max(0, range.size());
+    return std::nullopt;
+  }
   auto at = [&](int i) -> const Eigen::Vector2d& { return pts.xy[static_cast<std::size_t>(i)]; };
   LineMoments m = MomentsOf(pts, range);
   Line line = m.count() >= 2 ? m.Fit() : Line();
@@ -91,10 +97,9 @@ inline std::optional<Segment> RefitSegment(const ScanPoints& pts, BeamRange rang
       const bool trim_first = line.Distance(at(range.first)) > limit(range.first);
       const bool trim_last = line.Distance(at(range.last)) > limit(range.last);
       if (!trim_first && !trim_last) break;
-      if (trim_first) ++range.first;
-      if (trim_last) --range.last;
+      if (trim_first) m.Remove(at(range.first++));
+      if (trim_last) m.Remove(at(range.last--));
       diag.points_trimmed += (trim_first ? 1 : 0) + (trim_last ? 1 : 0);
-      m = MomentsOf(pts, range);
       line = m.Fit();
     }
   }
