@@ -32,6 +32,11 @@ add_library(navmap
   src/io/carmen_reader.cpp
   src/io/mrpt_reader.cpp
   src/sim/simulator.cpp
+  src/eval/relations.cpp
+  src/matching/correlator.cpp
+  src/matching/incremental_mapper.cpp
+  src/map/nav_map.cpp
+  src/map/map_io.cpp
 )
 add_library(navmap::navmap ALIAS navmap)
 target_compile_features(navmap PUBLIC cxx_std_17)
@@ -40,7 +45,7 @@ target_include_directories(navmap PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(navmap
   PUBLIC Eigen3::Eigen
-  PRIVATE navmap_warnings ZLIB::ZLIB mrpt::obs mrpt::io mrpt::serialization mrpt::poses)
+  PRIVATE $<BUILD_INTERFACE:navmap_warnings> Ceres::ceres ZLIB::ZLIB mrpt::obs mrpt::io mrpt::serialization mrpt::poses)
 set_target_properties(navmap PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
                                         EXPORT_NAME navmap)
 

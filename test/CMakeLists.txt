@@ -23,6 +23,13 @@ navmap_add_test(segmentation_property_test segmentation_property_test.cpp)
 navmap_add_test(segmentation_accuracy_test segmentation_accuracy_test.cpp)
 navmap_add_test(sim_test sim_test.cpp)
 navmap_add_test(io_test io_test.cpp)
+navmap_add_test(eval_test eval_test.cpp)
+navmap_add_test(map_test map_test.cpp)
+navmap_add_test(matching_test matching_test.cpp)
+# The cost functions are private to the library: their Jacobians are checked directly.
+target_include_directories(matching_test PRIVATE ${PROJECT_SOURCE_DIR}/src/matching)
+target_link_libraries(matching_test PRIVATE Ceres::ceres)
+navmap_add_test(replay_test replay_test.cpp)
 # The README's example is a plain program (no GoogleTest), run as a test.
 add_executable(readme_example_test readme_example_test.cpp)
 target_link_libraries(readme_example_test PRIVATE navmap::navmap navmap_test_support)

@@ -15,7 +15,7 @@
 #include "navmap/io/svg.hpp"
 #include "navmap/segmentation/segmenter.hpp"
 #include "options.hpp"
-#include "progress.hpp"
+#include "common/progress.hpp"
 #include "report.hpp"
 
 namespace navmap_segment {
@@ -108,7 +108,7 @@ TableRow RunOnce(const Options& opt, const navmap::SegmenterParams& params, RunO
   navmap::SegmentationResult result;
   std::vector<navmap::BeamRange> ranges;
   TableRow row;
-  Progress progress(opt.progress != 0);
+  navmap_apps::Progress progress(opt.progress != 0);
   while (reader->Next(scan)) {
     const auto t0 = Clock::now();
     const navmap::ScanPoints& pts = segmenter.Preprocess(scan);

@@ -9,3 +9,9 @@ add_test(NAME navmap_segment_cli
           -DSHARED=${PROJECT_SOURCE_DIR}/../shared/data
           -P ${CMAKE_CURRENT_SOURCE_DIR}/navmap_segment_cli.cmake)
 set_tests_properties(navmap_segment_cli PROPERTIES TIMEOUT 300)
+
+add_test(NAME navmap_replay_cli
+  COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:navmap_replay> -DLOG=${log} -DOUT=${out}
+          -DSHARED=${PROJECT_SOURCE_DIR}/../shared/data
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/navmap_replay_cli.cmake)
+set_tests_properties(navmap_replay_cli PROPERTIES TIMEOUT 600)

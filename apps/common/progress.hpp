@@ -4,7 +4,7 @@
 #include <chrono>
 #include <cstdio>
 
-namespace navmap_segment {
+namespace navmap_apps {
 
 class Progress {
  public:
@@ -46,4 +46,4 @@ class Progress {
   Clock::time_point start_, last_;
 };
 
-}  // namespace navmap_segment
+}  // namespace navmap_apps

@@ -1,0 +1,147 @@
+// navmap_replay: builds the incremental polygonal navigation map of a laser log and writes the
+// trajectory (TUM), the map (JSON, SVG) and a per-scan report.
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/progress.hpp"
+#include "navmap/eval/trajectory.hpp"
+#include "navmap/io/log_reader.hpp"
+#include "navmap/map/map_io.hpp"
+#include "navmap/matching/incremental_mapper.hpp"
+#include "options.hpp"
+#include "summary.hpp"
+
+namespace navmap_replay {
+namespace {
+
+struct Outputs {
+  std::unique_ptr<navmap::eval::TumWriter> tum;
+  std::ofstream report;
+  std::vector<navmap::Pose2> trajectory, odometry;
+};
+
+void OpenOutputs(const Options& opt, Outputs& out) {
+  if (!opt.trajectory.empty()) out.tum = std::make_unique<navmap::eval::TumWriter>(opt.trajectory);
+  if (!opt.report.empty()) {
+    out.report.open(opt.report);
+    if (!out.report) throw navmap::Error("cannot write " + opt.report);
+    out.report << "index,stamp,prediction,status,inserted,segments,matches,inliers,iterations,"
+                  "t_segment_ms,t_match_ms,t_map_ms,map_segments\n";
+  }
+}
+
+void WriteReportLine(std::ofstream& out, long index, const navmap::Scan& scan,
+                     const navmap::StepResult& s, std::size_t map_segments) {
+  char buf[400];
+  std::snprintf(buf, sizeof buf, "%ld,%.6f,%s,%s,%d,%d,%d,%d,%d,%.4f,%.4f,%.4f,%zu\n", index,
+                scan.stamp_s, navmap::ToString(s.prediction),
+                s.prediction == navmap::Prediction::kFirstScan ? "first" : navmap::ToString(s.match.status),
+                s.inserted ? 1 : 0, s.segments, s.match.matches, s.match.inliers, s.match.iterations,
+                s.t_segment_ms, s.t_match_ms, s.t_map_ms, map_segments);
+  out << buf;
+}
+
+bool HasValidBeam(const navmap::Scan& scan) {
+  for (std::size_t i = 0; i < scan.size(); ++i) {
+    if (scan.valid(i)) return true;
+  }
+  return false;
+}
+
+void ProcessScan(const navmap::Scan& scan, navmap::IncrementalMapper& mapper, Outputs& out,
+                 ReplayStats& stats) {
+  if (!scan.T_odom_robot) ++stats.without_odometry;
+  if (!HasValidBeam(scan)) ++stats.empty_scans;
+  const navmap::StepResult step = mapper.Process(scan);
+  if (out.tum) out.tum->Write(scan.stamp_s, step.T_map_robot);
+  if (out.report.is_open()) WriteReportLine(out.report, stats.scans, scan, step, mapper.map().segments().size());
+  out.trajectory.push_back(step.T_map_robot);
+  if (scan.T_odom_robot) out.odometry.push_back(*scan.T_odom_robot);
+  stats.Add(step);
+}
+
+void WriteMapOutputs(const Options& opt, const navmap::IncrementalMapper& mapper, const Outputs& out) {
+  if (!opt.map_json.empty()) navmap::SaveMap(mapper.map(), opt.map_json);
+  if (!opt.svg.empty()) {
+    navmap::MapSvgOptions svg;
+    svg.caption = "navmap_replay " + opt.log;
+    const std::vector<navmap::Pose2> none;
+    navmap::SaveMapSvg(mapper.map(), opt.svg, out.trajectory,
+                       mapper.params().use_odometry ? out.odometry : none, svg);
+  }
+}
+
+int Run(const Options& opt) {
+  const auto start = std::chrono::steady_clock::now();
+  navmap::io::ReaderOptions ro;
+  ro.strict = opt.strict;
+  auto reader = navmap::io::OpenLog(opt.log, ro);
+  navmap::IncrementalMapper mapper(opt.params);
+  Outputs out;
+  OpenOutputs(opt, out);
+  ReplayStats stats;
+  navmap_apps::Progress progress(opt.progress != 0);
+  navmap::Scan scan;
+  std::optional<double> last_stamp;
+  long index = 0;
+  while (reader->Next(scan)) {
+    if (last_stamp && !(scan.stamp_s > *last_stamp)) {
+      ++stats.skipped_time;
+      stats.Note("scan " + std::to_string(index) + ": timestamp " + std::to_string(scan.stamp_s) +
+                 " is not after " + std::to_string(*last_stamp) + ", skipped");
+    } else {
+      ProcessScan(scan, mapper, out, stats);
+      last_stamp = scan.stamp_s;
+    }
+    ++index;
+    progress.Update(reader->progress(), index);
+  }
+  progress.Finish(index);
+  if (out.tum) out.tum->Close();
+  WriteMapOutputs(opt, mapper, out);
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  PrintSummary(stdout, opt.log, stats, reader->diagnostics(), mapper.map(), wall_s);
+  for (const std::string* f : {&opt.trajectory, &opt.map_json, &opt.svg, &opt.report}) {
+    if (!f->empty()) std::printf("wrote %s\n", f->c_str());
+  }
+  return kExitOk;
+}
+
+}  // namespace
+}  // namespace navmap_replay
+
+int main(int argc, char** argv) {
+  using namespace navmap_replay;
+  Options opt = ParseArgs(argc, argv);
+  ConfigKeys keys(opt.params);
+  try {
+    if (!opt.config.empty()) keys.Load(opt.config);
+    ThrowIfInvalid(opt.params.Validate());
+  } catch (const navmap::Error& e) {
+    std::fprintf(stderr, "navmap_replay: error: %s\n", e.what());
+    return kExitUsage;
+  }
+  if (opt.print_config) {
+    std::printf("matcher = %s\nalgorithm = %s\nuse_odometry = %s\n",
+                navmap::ToString(opt.params.correlator.matcher),
+                navmap::ToString(opt.params.segmenter.algorithm),
+                opt.params.use_odometry ? "true" : "false");
+    keys.Print(stdout);
+    return kExitOk;
+  }
+  try {
+    return Run(opt);
+  } catch (const navmap::ParseError& e) {
+    std::fprintf(stderr, "navmap_replay: error: %s\n", e.what());
+    return opt.strict ? kExitStrict : kExitInput;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "navmap_replay: error: %s\n", e.what());
+    return kExitRuntime;
+  }
+}

@@ -1,0 +1,81 @@
+#pragma once
+// What a replay met: per-scan times, statuses, predictions and everything skipped, and the
+// final summary printed at the end.
+
+#include <algorithm>
+#include <cstdio>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "navmap/io/log_reader.hpp"
+#include "navmap/matching/incremental_mapper.hpp"
+
+namespace navmap_replay {
+
+struct ReplayStats {
+  long scans = 0;
+  long skipped_time = 0;      ///< non-increasing timestamps: skipped
+  long empty_scans = 0;       ///< no valid beam: dead reckoning
+  long without_odometry = 0;  ///< scans without odometry (constant velocity)
+  std::map<std::string, long> statuses;     ///< match status per scan
+  std::map<std::string, long> predictions;  ///< where the prediction came from
+  long inserted = 0;
+  std::vector<double> total_ms;  ///< segmentation + correlation + map update, per scan
+  std::vector<std::string> messages;  ///< first messages about skipped scans
+
+  void Note(const std::string& m) {
+    if (messages.size() < 20) messages.push_back(m);
+  }
+
+  void Add(const navmap::StepResult& s) {
+    ++scans;
+    ++predictions[navmap::ToString(s.prediction)];
+    if (s.prediction != navmap::Prediction::kFirstScan) ++statuses[navmap::ToString(s.match.status)];
+    inserted += s.inserted ? 1 : 0;
+    total_ms.push_back(s.t_segment_ms + s.t_match_ms + s.t_map_ms);
+  }
+
+  [[nodiscard]] double Percentile(double q) const {
+    if (total_ms.empty()) return 0.0;
+    std::vector<double> v = total_ms;
+    const auto k = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5);
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
+    return v[k];
+  }
+};
+
+inline void PrintSummary(FILE* f, const std::string& log, const ReplayStats& s,
+                         const navmap::io::ReadDiagnostics& r, const navmap::NavMap& map,
+                         double wall_s) {
+  std::fprintf(f, "log: %s: %ld records, %ld scans read, %ld odometry records\n", log.c_str(),
+               r.records, r.scans, r.odometry);
+  std::fprintf(f, "scans: %ld processed, %ld inserted into the map\n", s.scans, s.inserted);
+  for (const auto& [k, n] : s.statuses) std::fprintf(f, "  match %s: %ld\n", k.c_str(), n);
+  for (const auto& [k, n] : s.predictions) std::fprintf(f, "  prediction %s: %ld\n", k.c_str(), n);
+  if (s.without_odometry > 0) {
+    std::fprintf(f, "without odometry: %ld scans (predicted with constant velocity)\n",
+                 s.without_odometry);
+  }
+  if (s.empty_scans > 0) std::fprintf(f, "empty scans (no valid beam): %ld, dead reckoning\n", s.empty_scans);
+  if (s.skipped_time > 0) {
+    std::fprintf(f, "skipped: %ld scans with a timestamp not after the previous one\n", s.skipped_time);
+  }
+  if (r.corrupt > 0 || r.truncated) {
+    std::fprintf(f, "skipped: %ld corrupt record(s)%s\n", r.corrupt,
+                 r.truncated ? ", the log ends inside a record (truncated)" : "");
+    for (const auto& m : r.messages) std::fprintf(f, "  %s\n", m.c_str());
+  }
+  for (const auto& m : s.messages) std::fprintf(f, "  %s\n", m.c_str());
+  for (const auto& [name, count] : r.ignored) {
+    std::fprintf(f, "ignored: %ld %s record(s) (not laser or odometry)\n", count, name.c_str());
+  }
+  std::fprintf(f, "time per scan (segmentation + correlation + map update): median %.3f ms, "
+               "p95 %.3f ms, p99 %.3f ms, max %.3f ms; wall time %.2f s\n",
+               s.Percentile(0.5), s.Percentile(0.95), s.Percentile(0.99), s.Percentile(1.0), wall_s);
+  std::fprintf(f, "map: %zu segments, %zu points, %zu polygons, %.1f KiB\n", map.segments().size(),
+               map.num_points(), map.Polygons().size(),
+               static_cast<double>(map.MemoryBytes()) / 1024.0);
+}
+
+}  // namespace navmap_replay

@@ -1,0 +1,105 @@
+#pragma once
+/// @file
+/// Scan-to-map correlation (paper section 7), solved with Ceres, fused with odometry.
+/// Three variants: segment-segment (scan segments against map lines), segment-point (the raw
+/// scan points against map lines, signed distance of eq. 9) and point-point (ICP against the
+/// map's points). Data association uses the map's spatial index, gated by distance, by the
+/// normal angle and by visibility (a map line is only matched from the side it was seen from);
+/// scan terms have a robust loss; association and solve alternate with a shrinking gate. The
+/// odometry prediction enters the same problem as a Mahalanobis prior, so a degenerate scene
+/// (a long corridor) falls back on the prior in its unconstrained direction instead of sliding.
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "navmap/error.hpp"
+#include "navmap/geometry/pose2.hpp"
+#include "navmap/map/nav_map.hpp"
+#include "navmap/scan/scan.hpp"
+#include "navmap/segmentation/segment.hpp"
+
+namespace navmap {
+
+enum class Matcher { kSegmentSegment, kSegmentPoint, kPointPoint };
+
+const char* ToString(Matcher m);
+/// "segment-segment", "segment-point" or "point-point".
+std::optional<Matcher> ParseMatcher(const std::string& name);
+
+/// Covariance of (x [m], y [m], theta [rad]).
+using PoseCovariance = Eigen::Matrix3d;
+
+struct CorrelatorParams {
+  Matcher matcher = Matcher::kSegmentPoint;  ///< the default is the most accurate (benchmarks.md)
+  double initial_gate_m = 0.5;       ///< association radius of the first round [m], > 0
+  double final_gate_m = 0.15;        ///< association radius of the last rounds [m], in (0, initial]
+  int rounds = 12;                   ///< at most this many association + solve rounds, >= 1
+  int gate_rounds = 3;               ///< rounds over which the gate shrinks to final, >= 1
+  int max_iterations = 10;           ///< Ceres iterations per round, >= 1
+  double max_normal_angle_rad = 0.35;  ///< normal gate (about 20 deg), (0, pi]
+  double point_sigma_m = 0.03;       ///< 1-sigma of a scan term [m], > 0
+  double huber_sigmas = 2.0;         ///< Huber loss threshold in sigmas, > 0
+  int point_stride = 1;              ///< use every n-th valid beam (segment-point, point-point), >= 1
+  int min_matches = 15;              ///< fewer inlier points: status kTooFewMatches, >= 1
+  double max_prior_mahalanobis = 6.0;  ///< a correction beyond this many sigmas of the prior is
+                                       ///< rejected (kRejectedByPrior), > 0
+  double degenerate_ratio = 1e-3;    ///< smallest/largest eigenvalue of the scan information
+                                     ///< below this: kDegenerate (the prior fills in), > 0
+
+  [[nodiscard]] std::vector<Violation> Validate() const;
+};
+
+enum class MatchStatus {
+  kConverged,        ///< a good match
+  kDegenerate,       ///< matched, but one direction is unconstrained by the scan (prior used)
+  kTooFewMatches,    ///< not enough correspondences: not usable
+  kRejectedByPrior,  ///< the match disagrees with the odometry prior: not usable
+  kEmptyMap,         ///< nothing to match against: not usable
+};
+
+const char* ToString(MatchStatus s);
+
+struct MatchResult {
+  MatchStatus status = MatchStatus::kEmptyMap;
+  Pose2 T_map_sensor;                                   ///< the estimate (the guess if unusable)
+  PoseCovariance covariance = PoseCovariance::Identity();  ///< from the normal equations
+  int iterations = 0;     ///< Ceres iterations, all rounds
+  int matches = 0;        ///< scan points matched in the last round (a segment: its points)
+  int inliers = 0;        ///< of them, within the final gate after the solve
+  double final_cost = 0.0;  ///< Ceres cost of the last round
+  double prior_mahalanobis = 0.0;  ///< of the correction against the prior
+  std::string message;    ///< why, when not converged
+
+  /// Converged or degenerate: the pose can be used and the scan inserted.
+  [[nodiscard]] bool usable() const {
+    return status == MatchStatus::kConverged || status == MatchStatus::kDegenerate;
+  }
+};
+
+/// A Gaussian prior on the sensor pose in the map frame (from odometry or a motion model).
+struct PosePrior {
+  Pose2 T_map_sensor;
+  PoseCovariance covariance = PoseCovariance::Identity();
+};
+
+class Correlator {
+ public:
+  /// Throws InvalidArgument listing every violation.
+  explicit Correlator(const CorrelatorParams& params = {});
+
+  /// Correlates one scan with the map, starting at `prior.T_map_sensor`. `segments` are the
+  /// scan's segments in the sensor frame (used by segment-segment and for point normals).
+  /// Without `use_prior` the prior only gives the initial guess.
+  [[nodiscard]] MatchResult Match(const NavMap& map, const Scan& scan,
+                                  const std::vector<Segment>& segments, const PosePrior& prior,
+                                  bool use_prior = true) const;
+
+  [[nodiscard]] const CorrelatorParams& params() const { return params_; }
+
+ private:
+  CorrelatorParams params_;
+};
+
+}  // namespace navmap

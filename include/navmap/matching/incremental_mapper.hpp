@@ -1,0 +1,76 @@
+#pragma once
+/// @file
+/// The incremental polygonal navigation map, end to end (paper section 7): the first segmented
+/// scan is the map; each new scan is segmented, predicted by dead reckoning, correlated with
+/// the map (Ceres, odometry prior), and, when the match is usable, merged into the map. When it
+/// is not, the pose follows dead reckoning and the scan is not inserted.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "navmap/map/nav_map.hpp"
+#include "navmap/matching/correlator.hpp"
+#include "navmap/matching/motion_model.hpp"
+#include "navmap/segmentation/segmenter.hpp"
+
+namespace navmap {
+
+struct MapperParams {
+  SegmenterParams segmenter;   ///< IEPF by default
+  CorrelatorParams correlator; ///< segment-point by default
+  MapParams map;
+  MotionModelParams motion;
+  bool use_odometry = true;    ///< false: ignore the log's odometry (constant velocity)
+  bool use_prior = true;       ///< odometry as a prior factor, not only the initial guess
+
+  [[nodiscard]] std::vector<Violation> Validate() const;
+};
+
+/// Where the prediction came from.
+enum class Prediction { kFirstScan, kOdometry, kConstantVelocity, kOdometryJump };
+const char* ToString(Prediction p);
+
+struct StepResult {
+  Pose2 T_map_robot;            ///< the estimate for this scan
+  Prediction prediction = Prediction::kFirstScan;
+  MatchResult match;            ///< status kEmptyMap for the first scan
+  bool inserted = false;        ///< the scan's segments went into the map
+  int segments = 0;             ///< segments of the scan
+  double t_segment_ms = 0.0;
+  double t_match_ms = 0.0;
+  double t_map_ms = 0.0;
+};
+
+class IncrementalMapper {
+ public:
+  /// Throws InvalidArgument listing every violation.
+  explicit IncrementalMapper(const MapperParams& params = {});
+
+  /// The top-level step for one scan.
+  StepResult Process(const Scan& scan);
+
+  [[nodiscard]] const NavMap& map() const { return map_; }
+  [[nodiscard]] const MapperParams& params() const { return params_; }
+  [[nodiscard]] long scans() const { return scans_; }
+
+ private:
+  struct Predicted {
+    Pose2 T_map_robot;
+    Eigen::Matrix3d covariance;
+    Prediction kind;
+  };
+  Predicted Predict(const Scan& scan) const;
+
+  MapperParams params_;
+  Segmenter segmenter_;
+  Correlator correlator_;
+  NavMap map_;
+  SegmentationResult segmentation_;
+  long scans_ = 0;
+  Pose2 T_map_robot_;                      ///< last estimate
+  Pose2 velocity_;                         ///< last increment, for constant velocity
+  std::optional<Pose2> T_odom_robot_prev_; ///< odometry of the last scan
+};
+
+}  // namespace navmap

@@ -1,0 +1,344 @@
+// Scan-to-map correlation with Ceres: association rounds with a shrinking gate, robust scan
+// terms, and the odometry prior in the same problem.
+
+#include "navmap/matching/correlator.hpp"
+
+#include <ceres/ceres.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+#include "cost_functions.hpp"
+#include "navmap/segmentation/params.hpp"
+
+namespace navmap {
+
+const char* ToString(Matcher m) {
+  switch (m) {
+    case Matcher::kSegmentSegment: return "segment-segment";
+    case Matcher::kSegmentPoint: return "segment-point";
+    case Matcher::kPointPoint: return "point-point";
+  }
+  return "?";
+}
+
+std::optional<Matcher> ParseMatcher(const std::string& name) {
+  for (Matcher m : {Matcher::kSegmentSegment, Matcher::kSegmentPoint, Matcher::kPointPoint}) {
+    if (name == ToString(m)) return m;
+  }
+  return std::nullopt;
+}
+
+const char* ToString(MatchStatus s) {
+  switch (s) {
+    case MatchStatus::kConverged: return "converged";
+    case MatchStatus::kDegenerate: return "degenerate";
+    case MatchStatus::kTooFewMatches: return "too-few-matches";
+    case MatchStatus::kRejectedByPrior: return "rejected-by-prior";
+    case MatchStatus::kEmptyMap: return "empty-map";
+  }
+  return "?";
+}
+
+std::vector<Violation> CorrelatorParams::Validate() const {
+  std::vector<Violation> out;
+  auto check = [&out](bool ok, const char* field, double value, const char* rule) {
+    detail::Check(out, ok, std::string("CorrelatorParams.") + field, value, rule);
+  };
+  check(initial_gate_m > 0.0, "initial_gate_m", initial_gate_m, "must be > 0");
+  check(final_gate_m > 0.0 && final_gate_m <= initial_gate_m, "final_gate_m", final_gate_m,
+        "must be in (0, initial_gate_m]");
+  check(rounds >= 1, "rounds", rounds, "must be >= 1");
+  check(gate_rounds >= 1, "gate_rounds", gate_rounds, "must be >= 1");
+  check(max_iterations >= 1, "max_iterations", max_iterations, "must be >= 1");
+  check(max_normal_angle_rad > 0.0 && max_normal_angle_rad <= 3.14159265358979323846,
+        "max_normal_angle_rad", max_normal_angle_rad, "must be in (0, pi]");
+  check(point_sigma_m > 0.0, "point_sigma_m", point_sigma_m, "must be > 0");
+  check(huber_sigmas > 0.0, "huber_sigmas", huber_sigmas, "must be > 0");
+  check(point_stride >= 1, "point_stride", point_stride, "must be >= 1");
+  check(min_matches >= 1, "min_matches", min_matches, "must be >= 1");
+  check(max_prior_mahalanobis > 0.0, "max_prior_mahalanobis", max_prior_mahalanobis,
+        "must be > 0");
+  check(degenerate_ratio > 0.0, "degenerate_ratio", degenerate_ratio, "must be > 0");
+  return out;
+}
+
+Correlator::Correlator(const CorrelatorParams& params) : params_(params) {
+  ThrowIfInvalid(params.Validate());
+}
+
+namespace {
+
+/// A scan point with the normal of the segment it belongs to (zero if none), sensor frame.
+struct ScanPoint {
+  Eigen::Vector2d p;
+  Eigen::Vector2d normal;
+};
+
+std::vector<ScanPoint> CollectPoints(const Scan& scan, const std::vector<Segment>& segments,
+                                     int stride) {
+  std::vector<ScanPoint> out;
+  std::vector<Eigen::Vector2d> normal_of(scan.size(), Eigen::Vector2d::Zero());
+  for (const Segment& s : segments) {
+    for (int i = s.first_beam; i <= s.last_beam; ++i) normal_of[static_cast<std::size_t>(i)] = s.normal();
+  }
+  for (std::size_t i = 0; i < scan.size(); i += static_cast<std::size_t>(stride)) {
+    if (scan.valid(i)) out.push_back({scan.Point(i), normal_of[i]});
+  }
+  return out;
+}
+
+/// One association: the residual it makes and its distance at association time.
+struct Term {
+  ceres::CostFunction* cost;
+  Eigen::Vector2d p;       ///< scan point (or first endpoint), sensor frame
+  Eigen::Vector2d p2;      ///< second endpoint (segment-segment)
+  int map_segment = -1;    ///< -1 for point-point
+  Eigen::Vector2d q;       ///< map point (point-point)
+  double points = 1.0;     ///< scan points the term stands for (a clipped segment: several)
+};
+
+class Problem {
+ public:
+  Problem(const NavMap& map, const CorrelatorParams& params, const std::vector<ScanPoint>& points,
+          const std::vector<Segment>& segments)
+      : map_(map), params_(params), points_(points), segments_(segments) {}
+
+  // Builds the terms of one round at the current pose.
+  std::vector<Term> Associate(const Pose2& T, double gate) const {
+    std::vector<Term> terms;
+    if (params_.matcher == Matcher::kSegmentSegment) {
+      for (const Segment& s : segments_) AssociateSegment(T, s, gate, terms);
+    } else {
+      for (const ScanPoint& sp : points_) AssociatePoint(T, sp, gate, terms);
+    }
+    return terms;
+  }
+
+  // Distance of term t at pose T (for the inlier count).
+  double Distance(const Pose2& T, const Term& t) const {
+    if (t.map_segment < 0) return (T * t.p - t.q).norm();
+    const Line& l = map_.segments()[static_cast<std::size_t>(t.map_segment)].segment.line;
+    if (params_.matcher == Matcher::kSegmentSegment) {
+      return 0.5 * (l.Distance(T * t.p) + l.Distance(T * t.p2));
+    }
+    return l.Distance(T * t.p);
+  }
+
+ private:
+  bool Visible(const MapSegment& m, const Pose2& T) const {
+    return m.segment.line.SignedDistance(T.translation()) < 0.0;
+  }
+  bool NormalsAgree(const Eigen::Vector2d& n_sensor, const Pose2& T, const MapSegment& m) const {
+    if (n_sensor.squaredNorm() == 0.0) return true;
+    const double c = (T.rotation() * n_sensor).dot(m.segment.normal());
+    return c >= std::cos(params_.max_normal_angle_rad);
+  }
+
+  void AssociatePoint(const Pose2& T, const ScanPoint& sp, double gate,
+                      std::vector<Term>& terms) const {
+    const Eigen::Vector2d p_map = T * sp.p;
+    const double inv_sigma = 1.0 / params_.point_sigma_m;
+    if (params_.matcher == Matcher::kPointPoint) {
+      if (auto q = map_.NearestPoint(p_map, gate)) {
+        terms.push_back({detail::PointToPointCost::Create(sp.p, *q, inv_sigma), sp.p, sp.p, -1, *q, 1.0});
+      }
+      return;
+    }
+    map_.SegmentsNear(p_map, gate, near_);
+    int best = -1;
+    double best_d = gate;
+    for (int id : near_) {
+      const MapSegment& m = map_.segments()[static_cast<std::size_t>(id)];
+      if (!Visible(m, T) || !NormalsAgree(sp.normal, T, m)) continue;
+      const double d = m.segment.DistanceTo(p_map);
+      if (d <= best_d) {
+        best_d = d;
+        best = id;
+      }
+    }
+    if (best < 0) return;
+    const Line& l = map_.segments()[static_cast<std::size_t>(best)].segment.line;
+    terms.push_back({detail::PointToLineCost::Create(sp.p, l.a(), l.b(), l.c(), inv_sigma), sp.p,
+                     sp.p, best, Eigen::Vector2d::Zero(), 1.0});
+  }
+
+  // A scan segment matches every visible map segment of similar direction that it overlaps
+  // within the gate; each match uses the part of the scan segment over the map segment.
+  void AssociateSegment(const Pose2& T, const Segment& s, double gate,
+                        std::vector<Term>& terms) const {
+    const Eigen::Vector2d a = T * s.start, b = T * s.end;
+    map_.SegmentsNear(0.5 * (a + b), gate + 0.5 * s.length(), near_);
+    for (int id : near_) {
+      const MapSegment& m = map_.segments()[static_cast<std::size_t>(id)];
+      if (!Visible(m, T) || !NormalsAgree(s.normal(), T, m)) continue;
+      const Eigen::Vector2d d = m.segment.end - m.segment.start;
+      const double len2 = d.squaredNorm();
+      if (len2 <= 0.0) continue;
+      const double ta = (a - m.segment.start).dot(d) / len2, tb = (b - m.segment.start).dot(d) / len2;
+      const double lo = std::max(0.0, std::min(ta, tb)), hi = std::min(1.0, std::max(ta, tb));
+      if (hi - lo <= 0.0 || std::abs(tb - ta) <= 0.0) continue;
+      // Clip the scan segment to the overlap, in the sensor frame.
+      const Eigen::Vector2d c1 = s.start + (lo - ta) / (tb - ta) * (s.end - s.start);
+      const Eigen::Vector2d c2 = s.start + (hi - ta) / (tb - ta) * (s.end - s.start);
+      const Line& l = m.segment.line;
+      if (0.5 * (l.Distance(T * c1) + l.Distance(T * c2)) > gate) continue;
+      terms.push_back({detail::SegmentToLineCost::Create(c1, c2, l.a(), l.b(), l.c(),
+                                                         1.0 / params_.point_sigma_m),
+                       c1, c2, id, Eigen::Vector2d::Zero(), (hi - lo) / std::abs(tb - ta) * s.num_points});
+    }
+  }
+
+  const NavMap& map_;
+  const CorrelatorParams& params_;
+  const std::vector<ScanPoint>& points_;
+  const std::vector<Segment>& segments_;
+  mutable std::vector<int> near_;
+};
+
+Eigen::Matrix3d SqrtInformation(const PoseCovariance& cov) {
+  const Eigen::Matrix3d info = cov.inverse();
+  Eigen::LLT<Eigen::Matrix3d> llt(0.5 * (info + info.transpose()));
+  return llt.matrixU();  // U^T U = info
+}
+
+double Mahalanobis(const Pose2& T, const PosePrior& prior) {
+  const Eigen::Vector3d d(T.x() - prior.T_map_sensor.x(), T.y() - prior.T_map_sensor.y(),
+                          WrapAngle(T.theta() - prior.T_map_sensor.theta()));
+  return std::sqrt(d.dot(prior.covariance.inverse() * d));
+}
+
+/// J^T J of the given residual blocks at the current parameters (3 x 3).
+Eigen::Matrix3d Information(ceres::Problem& problem,
+                            const std::vector<ceres::ResidualBlockId>& blocks) {
+  ceres::Problem::EvaluateOptions options;
+  options.residual_blocks = blocks;
+  ceres::CRSMatrix jacobian;
+  problem.Evaluate(options, nullptr, nullptr, nullptr, &jacobian);
+  Eigen::Matrix3d info = Eigen::Matrix3d::Zero();
+  for (int row = 0; row < jacobian.num_rows; ++row) {
+    Eigen::Vector3d j = Eigen::Vector3d::Zero();
+    for (int k = jacobian.rows[static_cast<std::size_t>(row)]; k < jacobian.rows[static_cast<std::size_t>(row) + 1]; ++k) {
+      j(jacobian.cols[static_cast<std::size_t>(k)]) = jacobian.values[static_cast<std::size_t>(k)];
+    }
+    info += j * j.transpose();
+  }
+  return info;
+}
+
+struct RoundOutcome {
+  std::vector<Term> terms;
+  int iterations = 0;
+  double cost = 0.0;
+  Eigen::Matrix3d scan_information = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
+};
+
+}  // namespace
+
+// One association + solve round on `pose` (x, y, theta), in place.
+static RoundOutcome SolveRound(const Problem& assoc, const CorrelatorParams& params,
+                               const PosePrior* prior, double gate, double* pose) {
+  RoundOutcome out;
+  out.terms = assoc.Associate(Pose2(pose[0], pose[1], pose[2]), gate);
+  ceres::Problem problem;
+  auto* loss = new ceres::HuberLoss(params.huber_sigmas);
+  std::vector<ceres::ResidualBlockId> scan_blocks;
+  scan_blocks.reserve(out.terms.size());
+  for (const Term& t : out.terms) scan_blocks.push_back(problem.AddResidualBlock(t.cost, loss, pose));
+  if (scan_blocks.empty()) delete loss;
+  std::vector<ceres::ResidualBlockId> all_blocks = scan_blocks;
+  if (prior != nullptr) {
+    const Eigen::Vector3d mean(prior->T_map_sensor.x(), prior->T_map_sensor.y(),
+                               prior->T_map_sensor.theta());
+    all_blocks.push_back(problem.AddResidualBlock(
+        detail::PosePriorCost::Create(mean, SqrtInformation(prior->covariance)), nullptr, pose));
+  }
+  if (all_blocks.empty()) return out;
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::DENSE_QR;
+  options.max_num_iterations = params.max_iterations;
+  options.logging_type = ceres::SILENT;
+  options.num_threads = 1;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  out.iterations = static_cast<int>(summary.iterations.size());
+  out.cost = summary.final_cost;
+  out.scan_information = Information(problem, scan_blocks);
+  out.information = Information(problem, all_blocks);
+  return out;
+}
+
+// Status, inliers and covariance from the last round.
+static MatchResult Finish(const RoundOutcome& last, const Pose2& T, const PosePrior& prior,
+                          bool use_prior, const Problem& assoc, const CorrelatorParams& params,
+                          MatchResult result) {
+  // Counted in scan points, so that a segment term counts for the points it covers.
+  double matched = 0.0, inliers = 0.0;
+  for (const Term& t : last.terms) {
+    matched += t.points;
+    if (assoc.Distance(T, t) <= params.final_gate_m) inliers += t.points;
+  }
+  result.matches = static_cast<int>(matched);
+  result.inliers = static_cast<int>(inliers);
+  result.final_cost = last.cost;
+  result.prior_mahalanobis = Mahalanobis(T, prior);
+  if (result.inliers < params.min_matches) {
+    result.status = MatchStatus::kTooFewMatches;
+    result.message = std::to_string(result.inliers) + " inliers, fewer than " +
+                     std::to_string(params.min_matches);
+    return result;
+  }
+  if (use_prior && result.prior_mahalanobis > params.max_prior_mahalanobis) {
+    result.status = MatchStatus::kRejectedByPrior;
+    result.message = "correction of " + std::to_string(result.prior_mahalanobis) +
+                     " sigmas from the prior";
+    return result;
+  }
+  result.T_map_sensor = T;
+  if (std::abs(last.information.determinant()) > 0.0) result.covariance = last.information.inverse();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(last.scan_information.topLeftCorner<2, 2>());
+  const double lo = eig.eigenvalues()(0), hi = eig.eigenvalues()(1);
+  if (hi <= 0.0 || lo / hi < params.degenerate_ratio) {
+    result.status = MatchStatus::kDegenerate;
+    result.message = "translation constrained in one direction only";
+  } else {
+    result.status = MatchStatus::kConverged;
+  }
+  return result;
+}
+
+MatchResult Correlator::Match(const NavMap& map, const Scan& scan,
+                              const std::vector<Segment>& segments, const PosePrior& prior,
+                              bool use_prior) const {
+  MatchResult result;
+  result.T_map_sensor = prior.T_map_sensor;
+  result.covariance = prior.covariance;
+  if (map.empty()) {
+    result.message = "the map is empty";
+    return result;
+  }
+  const std::vector<ScanPoint> points = CollectPoints(scan, segments, params_.point_stride);
+  const Problem assoc(map, params_, points, segments);
+  double pose[3] = {prior.T_map_sensor.x(), prior.T_map_sensor.y(), prior.T_map_sensor.theta()};
+  RoundOutcome last;
+  for (int round = 0; round < params_.rounds; ++round) {
+    const double f = params_.gate_rounds > 1
+                         ? std::min(1.0, static_cast<double>(round) / (params_.gate_rounds - 1))
+                         : 1.0;
+    const double gate = params_.initial_gate_m * std::pow(params_.final_gate_m / params_.initial_gate_m, f);
+    const Pose2 before(pose[0], pose[1], pose[2]);
+    last = SolveRound(assoc, params_, use_prior ? &prior : nullptr, gate, pose);
+    result.iterations += last.iterations;
+    const Pose2 step = before.Between(Pose2(pose[0], pose[1], pose[2]));
+    if (round > 0 && gate <= params_.final_gate_m * 1.0001 && step.translation().norm() < 1e-4 &&
+        std::abs(step.theta()) < 1e-5) {
+      break;
+    }
+  }
+  return Finish(last, Pose2(pose[0], pose[1], pose[2]), prior, use_prior, assoc, params_, result);
+}
+
+}  // namespace navmap

@@ -1,0 +1,105 @@
+#include "navmap/matching/incremental_mapper.hpp"
+
+#include <chrono>
+
+namespace navmap {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double Ms(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+}  // namespace
+
+const char* ToString(Prediction p) {
+  switch (p) {
+    case Prediction::kFirstScan: return "first-scan";
+    case Prediction::kOdometry: return "odometry";
+    case Prediction::kConstantVelocity: return "constant-velocity";
+    case Prediction::kOdometryJump: return "odometry-jump";
+  }
+  return "?";
+}
+
+std::vector<Violation> MapperParams::Validate() const {
+  std::vector<Violation> out;
+  auto add = [&out](std::vector<Violation> v) { out.insert(out.end(), v.begin(), v.end()); };
+  switch (segmenter.algorithm) {
+    case Algorithm::kSef: add(segmenter.sef.Validate()); break;
+    case Algorithm::kLt: add(segmenter.lt.Validate()); break;
+    case Algorithm::kIepf: add(segmenter.iepf.Validate()); break;
+  }
+  add(correlator.Validate());
+  add(map.Validate());
+  add(motion.Validate());
+  return out;
+}
+
+static const MapperParams& Checked(const MapperParams& p) {
+  ThrowIfInvalid(p.Validate());
+  return p;
+}
+
+IncrementalMapper::IncrementalMapper(const MapperParams& params)
+    : params_(Checked(params)),
+      segmenter_(params.segmenter),
+      correlator_(params.correlator),
+      map_(params.map) {}
+
+// Dead reckoning: the odometry increment since the last scan, or the last motion again.
+IncrementalMapper::Predicted IncrementalMapper::Predict(const Scan& scan) const {
+  const MotionModelParams& m = params_.motion;
+  if (params_.use_odometry && scan.T_odom_robot && T_odom_robot_prev_) {
+    const Pose2 u = T_odom_robot_prev_->Between(*scan.T_odom_robot);
+    if (!m.IsJump(u)) {
+      return {T_map_robot_ * u, RotateCovariance(T_map_robot_, m.IncrementCovariance(u)),
+              Prediction::kOdometry};
+    }
+    return {T_map_robot_ * velocity_,
+            RotateCovariance(T_map_robot_, m.IncrementCovariance(velocity_, m.constant_velocity_scale)),
+            Prediction::kOdometryJump};
+  }
+  return {T_map_robot_ * velocity_,
+          RotateCovariance(T_map_robot_, m.IncrementCovariance(velocity_, m.constant_velocity_scale)),
+          Prediction::kConstantVelocity};
+}
+
+StepResult IncrementalMapper::Process(const Scan& scan) {
+  StepResult step;
+  const auto t0 = Clock::now();
+  segmenter_.Run(scan, segmentation_);
+  const auto t1 = Clock::now();
+  step.segments = static_cast<int>(segmentation_.segments.size());
+  const Pose2 T_robot_sensor = scan.T_robot_sensor;
+  if (scans_ == 0) {
+    // The first segmented scan is the basic map, in the frame of the first odometry pose.
+    const bool odom = params_.use_odometry && scan.T_odom_robot;
+    T_map_robot_ = odom ? *scan.T_odom_robot : Pose2();
+    step.prediction = Prediction::kFirstScan;
+  } else {
+    const Predicted pred = Predict(scan);
+    step.prediction = pred.kind;
+    PosePrior prior{pred.T_map_robot * T_robot_sensor,
+                    SensorCovariance(pred.T_map_robot, T_robot_sensor, pred.covariance)};
+    step.match = correlator_.Match(map_, scan, segmentation_.segments, prior, params_.use_prior);
+    const Pose2 T_map_robot =
+        step.match.usable() ? step.match.T_map_sensor * T_robot_sensor.Inverse() : pred.T_map_robot;
+    velocity_ = T_map_robot_.Between(T_map_robot);
+    T_map_robot_ = T_map_robot;
+  }
+  const auto t2 = Clock::now();
+  if (scans_ == 0 || step.match.usable()) {
+    map_.Insert(segmentation_.segments, scan, T_map_robot_ * T_robot_sensor);
+    step.inserted = true;
+  }
+  const auto t3 = Clock::now();
+  if (scan.T_odom_robot) T_odom_robot_prev_ = scan.T_odom_robot;
+  ++scans_;
+  step.T_map_robot = T_map_robot_;
+  step.t_segment_ms = Ms(t0, t1);
+  step.t_match_ms = Ms(t1, t2);
+  step.t_map_ms = Ms(t2, t3);
+  return step;
+}
+
+}  // namespace navmap

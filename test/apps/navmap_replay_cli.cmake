@@ -1,0 +1,100 @@
+# Runs navmap_replay as a user would: outputs, config handling, bad input.
+
+function(run expected_rc)
+  execute_process(COMMAND ${TOOL} ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL expected_rc)
+    message(FATAL_ERROR "navmap_replay ${ARGN}: exit ${rc}, expected ${expected_rc}\n${out}\n${err}")
+  endif()
+  set(OUT_TEXT "${out}" PARENT_SCOPE)
+  set(ERR_TEXT "${err}" PARENT_SCOPE)
+endfunction()
+
+function(expect_in text pattern)
+  string(REGEX MATCH "${pattern}" found "${text}")
+  if(NOT found)
+    message(FATAL_ERROR "expected /${pattern}/ in:\n${text}")
+  endif()
+endfunction()
+
+# 1. The shipped log: every output, one trajectory line per scan.
+file(REMOVE ${OUT}/replay.tum ${OUT}/replay.json ${OUT}/replay.svg ${OUT}/replay.csv)
+run(0 ${LOG} --trajectory ${OUT}/replay.tum --map ${OUT}/replay.json --svg ${OUT}/replay.svg
+    --report ${OUT}/replay.csv --no-progress)
+expect_in("${OUT_TEXT}" "scans: 225 processed")
+expect_in("${OUT_TEXT}" "time per scan \\(segmentation \\+ correlation \\+ map update\\): median")
+expect_in("${OUT_TEXT}" "map: [0-9]+ segments")
+file(STRINGS ${OUT}/replay.tum tum)
+list(LENGTH tum n)
+if(NOT n EQUAL 225)
+  message(FATAL_ERROR "replay.tum has ${n} lines, expected 225")
+endif()
+list(GET tum 0 first)
+expect_in("${first}" "^[0-9]+\\.[0-9]+ -?[0-9.]+ -?[0-9.]+ 0 0 0 -?[0-9.]+ -?[0-9.]+$")
+file(STRINGS ${OUT}/replay.csv csv)
+list(LENGTH csv n)
+if(NOT n EQUAL 226)
+  message(FATAL_ERROR "replay.csv has ${n} lines, expected a header and 225 rows")
+endif()
+file(READ ${OUT}/replay.json json)
+expect_in("${json}" "\"format\"")
+file(READ ${OUT}/replay.svg svg)
+expect_in("${svg}" "<line ")
+
+# 2. Every matcher and --no-odometry run.
+foreach(m segment-segment point-point)
+  run(0 ${LOG} --matcher ${m} --no-progress)
+endforeach()
+run(0 ${LOG} --no-odometry --no-progress)
+expect_in("${OUT_TEXT}" "prediction constant-velocity")
+
+# 3. Configuration: effective values printed; unknown and duplicate keys rejected with the line.
+run(0 --print-config)
+expect_in("${OUT_TEXT}" "correlator.final_gate_m = 0.15")
+file(WRITE ${OUT}/good.cfg "# comment\ncorrelator.rounds = 3\n")
+run(0 --print-config --config ${OUT}/good.cfg)
+expect_in("${OUT_TEXT}" "correlator.rounds = 3")
+file(WRITE ${OUT}/unknown.cfg "correlator.rounds = 3\ncorrelator.roundz = 4\n")
+run(2 ${LOG} --config ${OUT}/unknown.cfg)
+expect_in("${ERR_TEXT}" "unknown.cfg:2: unknown key 'correlator.roundz'")
+file(WRITE ${OUT}/dup.cfg "correlator.rounds = 3\ncorrelator.rounds = 4\n")
+run(2 ${LOG} --config ${OUT}/dup.cfg)
+expect_in("${ERR_TEXT}" "dup.cfg:2: duplicate key 'correlator.rounds'")
+file(WRITE ${OUT}/bad.cfg "correlator.rounds = 0\n")
+run(2 ${LOG} --config ${OUT}/bad.cfg)
+expect_in("${ERR_TEXT}" "CorrelatorParams.rounds = 0: must be >= 1")
+run(2 ${LOG} --matcher icp)
+expect_in("${ERR_TEXT}" "unknown matcher 'icp'")
+
+# 4. Bad input in a CARMEN log: a corrupt line, a duplicate and a backward timestamp, a scan
+#    with no valid beam, an odometry jump, a last line cut short. Counted, reported, the rest plays.
+set(beams "")
+foreach(i RANGE 1 181)
+  string(APPEND beams " 3.${i}")
+endforeach()
+set(empty "")
+foreach(i RANGE 1 181)
+  string(APPEND empty " 81.91")
+endforeach()
+file(WRITE ${OUT}/bad.log
+  "FLASER 181${beams} 0 0 0 0 0 0 1.0 host 1.0\n"
+  "FLASER 181${beams} 0 0 0 0.01 0 0 1.1 host 1.1\n"
+  "FLASER 181 1.0 oops\n"
+  "FLASER 181${beams} 0 0 0 0.02 0 0 1.1 host 1.2\n"
+  "FLASER 181${beams} 0 0 0 0.03 0 0 1.05 host 1.3\n"
+  "FLASER 181${empty} 0 0 0 0.04 0 0 1.3 host 1.4\n"
+  "FLASER 181${beams} 0 0 0 50.0 0 0 1.4 host 1.5\n"
+  "FLASER 181${beams} 0 0 0 50.01 0 0 1.5 host 1.6\n"
+  "FLASER 181 3.0 3.0")
+run(0 ${OUT}/bad.log --no-progress --trajectory ${OUT}/bad.tum)
+expect_in("${OUT_TEXT}" "skipped: 2 scans with a timestamp not after the previous one")
+expect_in("${OUT_TEXT}" "skipped: 2 corrupt record\\(s\\), the log ends inside a record")
+expect_in("${OUT_TEXT}" "bad.log:3: ")
+expect_in("${OUT_TEXT}" "empty scans \\(no valid beam\\): 1")
+expect_in("${OUT_TEXT}" "prediction odometry-jump: 1")
+file(STRINGS ${OUT}/bad.tum tum)
+list(LENGTH tum n)
+if(NOT n EQUAL 5)
+  message(FATAL_ERROR "bad.tum has ${n} lines, expected 5 (7 scans read, 2 skipped)")
+endif()
+run(4 ${OUT}/bad.log --strict --no-progress)
+expect_in("${ERR_TEXT}" "bad.log:3: ")
