@@ -47,6 +47,7 @@ class ConfigKeys {
     Add("correlator.min_matches", c.min_matches);
     Add("correlator.max_prior_mahalanobis", c.max_prior_mahalanobis);
     Add("correlator.degenerate_ratio", c.degenerate_ratio);
+    Add("correlator.strong_match_fraction", c.strong_match_fraction);
     auto& m = p.map;
     Add("map.merge_angle_rad", m.merge_angle_rad);
     Add("map.merge_offset_m", m.merge_offset_m);
@@ -61,6 +62,8 @@ class ConfigKeys {
     Add("motion.sigma_theta_min_rad", o.sigma_theta_min_rad);
     Add("motion.sigma_theta_per_rad", o.sigma_theta_per_rad);
     Add("motion.sigma_theta_per_m", o.sigma_theta_per_m);
+    Add("motion.max_speed_mps", o.max_speed_mps);
+    Add("motion.max_turn_rate_radps", o.max_turn_rate_radps);
     Add("motion.max_jump_m", o.max_jump_m);
     Add("motion.max_jump_rad", o.max_jump_rad);
     Add("motion.constant_velocity_scale", o.constant_velocity_scale);

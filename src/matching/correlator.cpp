@@ -62,6 +62,8 @@ std::vector<Violation> CorrelatorParams::Validate() const {
   check(max_prior_mahalanobis > 0.0, "max_prior_mahalanobis", max_prior_mahalanobis,
         "must be > 0");
   check(degenerate_ratio > 0.0, "degenerate_ratio", degenerate_ratio, "must be > 0");
+  check(strong_match_fraction > 0.0 && strong_match_fraction <= 1.0, "strong_match_fraction",
+        strong_match_fraction, "must be in (0, 1]");
   return out;
 }
 
@@ -310,6 +312,28 @@ static MatchResult Finish(const RoundOutcome& last, const Pose2& T, const PosePr
   return result;
 }
 
+// Association + solve rounds from `pose` (in place); the gate shrinks over `gate_rounds`,
+// starting at round `first_round` of that schedule.
+static RoundOutcome Rounds(const Problem& assoc, const CorrelatorParams& params,
+                           const PosePrior* prior, int first_round, double* pose, int& iterations) {
+  RoundOutcome last;
+  for (int round = first_round; round < params.rounds; ++round) {
+    const double f = params.gate_rounds > 1
+                         ? std::min(1.0, static_cast<double>(round) / (params.gate_rounds - 1))
+                         : 1.0;
+    const double gate = params.initial_gate_m * std::pow(params.final_gate_m / params.initial_gate_m, f);
+    const Pose2 before(pose[0], pose[1], pose[2]);
+    last = SolveRound(assoc, params, prior, gate, pose);
+    iterations += last.iterations;
+    const Pose2 step = before.Between(Pose2(pose[0], pose[1], pose[2]));
+    if (round > first_round && gate <= params.final_gate_m * 1.0001 &&
+        step.translation().norm() < 1e-4 && std::abs(step.theta()) < 1e-5) {
+      break;
+    }
+  }
+  return last;
+}
+
 MatchResult Correlator::Match(const NavMap& map, const Scan& scan,
                               const std::vector<Segment>& segments, const PosePrior& prior,
                               bool use_prior) const {
@@ -321,24 +345,25 @@ MatchResult Correlator::Match(const NavMap& map, const Scan& scan,
     return result;
   }
   const std::vector<ScanPoint> points = CollectPoints(scan, segments, params_.point_stride);
+  result.scan_points = static_cast<int>(points.size());
   const Problem assoc(map, params_, points, segments);
   double pose[3] = {prior.T_map_sensor.x(), prior.T_map_sensor.y(), prior.T_map_sensor.theta()};
-  RoundOutcome last;
-  for (int round = 0; round < params_.rounds; ++round) {
-    const double f = params_.gate_rounds > 1
-                         ? std::min(1.0, static_cast<double>(round) / (params_.gate_rounds - 1))
-                         : 1.0;
-    const double gate = params_.initial_gate_m * std::pow(params_.final_gate_m / params_.initial_gate_m, f);
-    const Pose2 before(pose[0], pose[1], pose[2]);
-    last = SolveRound(assoc, params_, use_prior ? &prior : nullptr, gate, pose);
-    result.iterations += last.iterations;
-    const Pose2 step = before.Between(Pose2(pose[0], pose[1], pose[2]));
-    if (round > 0 && gate <= params_.final_gate_m * 1.0001 && step.translation().norm() < 1e-4 &&
-        std::abs(step.theta()) < 1e-5) {
-      break;
-    }
+  RoundOutcome last = Rounds(assoc, params_, use_prior ? &prior : nullptr, 0, pose, result.iterations);
+  MatchResult with_prior = Finish(last, Pose2(pose[0], pose[1], pose[2]), prior, use_prior, assoc,
+                                  params_, result);
+  if (with_prior.status != MatchStatus::kRejectedByPrior || points.empty()) return with_prior;
+  // The odometry disagrees (slip, a frozen or jumping odometer). Solve on the scan alone from
+  // where the joint solve ended; a strong scan match wins over the odometry.
+  last = Rounds(assoc, params_, nullptr, params_.gate_rounds - 1, pose, with_prior.iterations);
+  MatchResult scan_only = Finish(last, Pose2(pose[0], pose[1], pose[2]), prior, false, assoc,
+                                 params_, with_prior);
+  if (scan_only.usable() && scan_only.inlier_fraction() >= params_.strong_match_fraction) {
+    scan_only.message = "odometry disagrees by " + std::to_string(scan_only.prior_mahalanobis) +
+                        " sigmas; the scan match (" + std::to_string(scan_only.inliers) +
+                        " inliers) is kept";
+    return scan_only;
   }
-  return Finish(last, Pose2(pose[0], pose[1], pose[2]), prior, use_prior, assoc, params_, result);
+  return with_prior;
 }
 
 }  // namespace navmap

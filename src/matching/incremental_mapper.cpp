@@ -32,6 +32,10 @@ std::vector<Violation> MapperParams::Validate() const {
   add(correlator.Validate());
   add(map.Validate());
   add(motion.Validate());
+  if (!(retry_below_fraction >= 0.0 && retry_below_fraction <= 1.0)) {
+    out.push_back({"MapperParams.retry_below_fraction", detail::Num(retry_below_fraction),
+                   "must be in [0, 1]"});
+  }
   return out;
 }
 
@@ -46,22 +50,34 @@ IncrementalMapper::IncrementalMapper(const MapperParams& params)
       correlator_(params.correlator),
       map_(params.map) {}
 
+IncrementalMapper::Predicted IncrementalMapper::ConstantVelocity() const {
+  const MotionModelParams& m = params_.motion;
+  return {T_map_robot_ * velocity_,
+          RotateCovariance(T_map_robot_, m.IncrementCovariance(velocity_, m.constant_velocity_scale)),
+          Prediction::kConstantVelocity};
+}
+
 // Dead reckoning: the odometry increment since the last scan, or the last motion again.
 IncrementalMapper::Predicted IncrementalMapper::Predict(const Scan& scan) const {
   const MotionModelParams& m = params_.motion;
   if (params_.use_odometry && scan.T_odom_robot && T_odom_robot_prev_) {
     const Pose2 u = T_odom_robot_prev_->Between(*scan.T_odom_robot);
-    if (!m.IsJump(u)) {
+    if (!m.IsJump(u, scan.stamp_s - stamp_prev_s_)) {
       return {T_map_robot_ * u, RotateCovariance(T_map_robot_, m.IncrementCovariance(u)),
               Prediction::kOdometry};
     }
-    return {T_map_robot_ * velocity_,
-            RotateCovariance(T_map_robot_, m.IncrementCovariance(velocity_, m.constant_velocity_scale)),
-            Prediction::kOdometryJump};
+    Predicted p = ConstantVelocity();
+    p.kind = Prediction::kOdometryJump;
+    return p;
   }
-  return {T_map_robot_ * velocity_,
-          RotateCovariance(T_map_robot_, m.IncrementCovariance(velocity_, m.constant_velocity_scale)),
-          Prediction::kConstantVelocity};
+  return ConstantVelocity();
+}
+
+MatchResult IncrementalMapper::MatchFrom(const Scan& scan, const Predicted& pred) const {
+  const Pose2& T_robot_sensor = scan.T_robot_sensor;
+  const PosePrior prior{pred.T_map_robot * T_robot_sensor,
+                        SensorCovariance(pred.T_map_robot, T_robot_sensor, pred.covariance)};
+  return correlator_.Match(map_, scan, segmentation_.segments, prior, params_.use_prior);
 }
 
 StepResult IncrementalMapper::Process(const Scan& scan) {
@@ -77,11 +93,21 @@ StepResult IncrementalMapper::Process(const Scan& scan) {
     T_map_robot_ = odom ? *scan.T_odom_robot : Pose2();
     step.prediction = Prediction::kFirstScan;
   } else {
-    const Predicted pred = Predict(scan);
+    Predicted pred = Predict(scan);
     step.prediction = pred.kind;
-    PosePrior prior{pred.T_map_robot * T_robot_sensor,
-                    SensorCovariance(pred.T_map_robot, T_robot_sensor, pred.covariance)};
-    step.match = correlator_.Match(map_, scan, segmentation_.segments, prior, params_.use_prior);
+    step.match = MatchFrom(scan, pred);
+    if (pred.kind == Prediction::kOdometry &&
+        step.match.inlier_fraction() < params_.retry_below_fraction) {
+      // A weak match from the odometry: an odometry spike puts the start outside the gates.
+      const Predicted cv = ConstantVelocity();
+      MatchResult alternative = MatchFrom(scan, cv);
+      step.retried = true;
+      if (alternative.usable() && alternative.inliers > step.match.inliers) {
+        step.match = alternative;
+        step.prediction = cv.kind;
+        pred = cv;
+      }
+    }
     const Pose2 T_map_robot =
         step.match.usable() ? step.match.T_map_sensor * T_robot_sensor.Inverse() : pred.T_map_robot;
     velocity_ = T_map_robot_.Between(T_map_robot);
@@ -94,6 +120,7 @@ StepResult IncrementalMapper::Process(const Scan& scan) {
   }
   const auto t3 = Clock::now();
   if (scan.T_odom_robot) T_odom_robot_prev_ = scan.T_odom_robot;
+  stamp_prev_s_ = scan.stamp_s;
   ++scans_;
   step.T_map_robot = T_map_robot_;
   step.t_segment_ms = Ms(t0, t1);

@@ -45,6 +45,9 @@ struct CorrelatorParams {
   int min_matches = 15;              ///< fewer inlier points: status kTooFewMatches, >= 1
   double max_prior_mahalanobis = 6.0;  ///< a correction beyond this many sigmas of the prior is
                                        ///< rejected (kRejectedByPrior), > 0
+  double strong_match_fraction = 0.6;  ///< a match rejected by the prior is still kept when,
+                                       ///< solved on the scan alone, at least this fraction of
+                                       ///< the scan points are inliers (odometry slip), (0, 1]
   double degenerate_ratio = 1e-3;    ///< smallest/largest eigenvalue of the scan information
                                      ///< below this: kDegenerate (the prior fills in), > 0
 
@@ -68,10 +71,15 @@ struct MatchResult {
   int iterations = 0;     ///< Ceres iterations, all rounds
   int matches = 0;        ///< scan points matched in the last round (a segment: its points)
   int inliers = 0;        ///< of them, within the final gate after the solve
+  int scan_points = 0;    ///< valid scan points offered to the match
   double final_cost = 0.0;  ///< Ceres cost of the last round
   double prior_mahalanobis = 0.0;  ///< of the correction against the prior
   std::string message;    ///< why, when not converged
 
+  /// Inliers as a fraction of the scan points offered.
+  [[nodiscard]] double inlier_fraction() const {
+    return scan_points > 0 ? static_cast<double>(inliers) / scan_points : 0.0;
+  }
   /// Converged or degenerate: the pose can be used and the scan inserted.
   [[nodiscard]] bool usable() const {
     return status == MatchStatus::kConverged || status == MatchStatus::kDegenerate;

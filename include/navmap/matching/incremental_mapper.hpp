@@ -23,6 +23,10 @@ struct MapperParams {
   MotionModelParams motion;
   bool use_odometry = true;    ///< false: ignore the log's odometry (constant velocity)
   bool use_prior = true;       ///< odometry as a prior factor, not only the initial guess
+  /// A match from the odometry prediction with fewer inliers than this fraction of the scan
+  /// points is tried again from the constant-velocity prediction (odometry spikes), and the
+  /// better of the two is kept, [0, 1]; 0 never retries.
+  double retry_below_fraction = 0.5;
 
   [[nodiscard]] std::vector<Violation> Validate() const;
 };
@@ -36,6 +40,7 @@ struct StepResult {
   Prediction prediction = Prediction::kFirstScan;
   MatchResult match;            ///< status kEmptyMap for the first scan
   bool inserted = false;        ///< the scan's segments went into the map
+  bool retried = false;         ///< a weak odometry match was tried again from constant velocity
   int segments = 0;             ///< segments of the scan
   double t_segment_ms = 0.0;
   double t_match_ms = 0.0;
@@ -61,6 +66,8 @@ class IncrementalMapper {
     Prediction kind;
   };
   Predicted Predict(const Scan& scan) const;
+  Predicted ConstantVelocity() const;
+  MatchResult MatchFrom(const Scan& scan, const Predicted& pred) const;
 
   MapperParams params_;
   Segmenter segmenter_;
@@ -71,6 +78,7 @@ class IncrementalMapper {
   Pose2 T_map_robot_;                      ///< last estimate
   Pose2 velocity_;                         ///< last increment, for constant velocity
   std::optional<Pose2> T_odom_robot_prev_; ///< odometry of the last scan
+  double stamp_prev_s_ = 0.0;              ///< stamp of the last scan
 };
 
 }  // namespace navmap

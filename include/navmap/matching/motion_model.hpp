@@ -19,8 +19,10 @@ struct MotionModelParams {
   double sigma_theta_min_rad = 0.01;    ///< heading sigma of any increment [rad], > 0
   double sigma_theta_per_rad = 0.10;    ///< added per radian turned [rad/rad], >= 0
   double sigma_theta_per_m = 0.05;      ///< added per metre travelled [rad/m], >= 0
-  double max_jump_m = 2.0;              ///< larger odometry increments are jumps [m], > 0
-  double max_jump_rad = 1.0;            ///< larger heading increments are jumps [rad], > 0
+  double max_speed_mps = 2.0;           ///< faster odometry increments are jumps [m/s], > 0
+  double max_turn_rate_radps = 2.0;     ///< faster turns are jumps [rad/s], > 0
+  double max_jump_m = 0.5;              ///< plus this much translation at any rate [m], > 0
+  double max_jump_rad = 0.3;            ///< plus this much heading at any rate [rad], > 0
   double constant_velocity_scale = 4.0; ///< sigma inflation without odometry [1], >= 1
 
   [[nodiscard]] std::vector<Violation> Validate() const {
@@ -33,6 +35,8 @@ struct MotionModelParams {
     check(sigma_theta_min_rad > 0, "sigma_theta_min_rad", sigma_theta_min_rad, "must be > 0");
     check(sigma_theta_per_rad >= 0, "sigma_theta_per_rad", sigma_theta_per_rad, "must be >= 0");
     check(sigma_theta_per_m >= 0, "sigma_theta_per_m", sigma_theta_per_m, "must be >= 0");
+    check(max_speed_mps > 0, "max_speed_mps", max_speed_mps, "must be > 0");
+    check(max_turn_rate_radps > 0, "max_turn_rate_radps", max_turn_rate_radps, "must be > 0");
     check(max_jump_m > 0, "max_jump_m", max_jump_m, "must be > 0");
     check(max_jump_rad > 0, "max_jump_rad", max_jump_rad, "must be > 0");
     check(constant_velocity_scale >= 1, "constant_velocity_scale", constant_velocity_scale,
@@ -48,8 +52,11 @@ struct MotionModelParams {
     return Eigen::Vector3d(s_xy * s_xy, s_xy * s_xy, s_th * s_th).asDiagonal();
   }
 
-  [[nodiscard]] bool IsJump(const Pose2& u) const {
-    return u.translation().norm() > max_jump_m || std::abs(u.theta()) > max_jump_rad;
+  /// An increment the robot cannot have made in `dt_s` seconds (a glitch of the odometry).
+  [[nodiscard]] bool IsJump(const Pose2& u, double dt_s) const {
+    const double dt = std::max(0.0, dt_s);
+    return u.translation().norm() > max_jump_m + max_speed_mps * dt ||
+           std::abs(u.theta()) > max_jump_rad + max_turn_rate_radps * dt;
   }
 };
 
