@@ -147,11 +147,22 @@ TEST(Correlator, UnusableMatchesSayWhy) {
   EXPECT_EQ(few.status, MatchStatus::kTooFewMatches);
   EXPECT_NE(few.message.find("inliers"), std::string::npos) << few.message;
   EXPECT_EQ(few.T_map_sensor.x(), T.x());  // the guess is kept
-  // A confident prior 0.5 m away from where the scan fits.
+  // A confident prior 0.5 m away from where the scan fits: with a strong scan match the scan
+  // wins (an odometry slip) and says so ...
   const Pose2 off = T * Pose2(0.5, 0.0, 0.0);
-  const MatchResult rejected = correlator.Match(s.map, s.scan.scan, s.segments, PriorAt(off, 0.02, 0.005));
+  const MatchResult slip = correlator.Match(s.map, s.scan.scan, s.segments, PriorAt(off, 0.02, 0.005));
+  EXPECT_TRUE(slip.usable()) << Describe(slip, T);
+  EXPECT_NE(slip.message.find("odometry disagrees by"), std::string::npos) << slip.message;
+  EXPECT_LT(T.Between(slip.T_map_sensor).translation().norm(), 0.02) << Describe(slip, T);
+  EXPECT_GT(slip.prior_mahalanobis, 6.0);
+  // ... and when the scan alone is not that strong, the match is rejected against the prior.
+  CorrelatorParams strict;
+  strict.strong_match_fraction = 1.0;
+  const MatchResult rejected =
+      Correlator(strict).Match(s.map, s.scan.scan, s.segments, PriorAt(off, 0.02, 0.005));
   EXPECT_EQ(rejected.status, MatchStatus::kRejectedByPrior) << Describe(rejected, T);
   EXPECT_FALSE(rejected.usable());
+  EXPECT_NE(rejected.message.find("sigmas from the prior"), std::string::npos) << rejected.message;
   // Without the prior factor the same start converges to the truth.
   const MatchResult free = correlator.Match(s.map, s.scan.scan, s.segments, PriorAt(off, 0.02, 0.005),
                                             /*use_prior=*/false);
