@@ -195,35 +195,56 @@ void ExpectJacobianMatchesNumeric(const ceres::CostFunction& f, const double* po
   }
 }
 
+detail::ScanTerm MakeTerm(detail::ScanTerm::Kind kind, const Line& l) {
+  detail::ScanTerm t;
+  t.kind = kind;
+  t.px = 2.0, t.py = 0.5, t.p2x = 1.0, t.p2y = 3.0;
+  t.a = l.a(), t.b = l.b(), t.c = l.c();
+  t.qx = 1.0, t.qy = -0.3;
+  t.w = 20.0;
+  return t;
+}
+
 TEST(CostFunctions, AnalyticJacobiansMatchNumericOnes) {
+  // Each kind of term, alone and all together, inside and beyond the Huber threshold.
   const Line l = Line::FromPolar(0.7, 3.0);
+  const std::vector<detail::ScanTerm> all = {MakeTerm(detail::ScanTerm::kPointLine, l),
+                                             MakeTerm(detail::ScanTerm::kSegmentLine, l),
+                                             MakeTerm(detail::ScanTerm::kPointPoint, l)};
   for (const double theta : {0.0, 1e-8, 1.3, -2.9, 3.14159}) {
-    SCOPED_TRACE("theta " + std::to_string(theta));
-    const double pose[3] = {0.4, -1.2, theta};
-    std::unique_ptr<ceres::CostFunction> pl(
-        detail::PointToLineCost::Create({2.0, 0.5}, l.a(), l.b(), l.c(), 20.0));
-    std::unique_ptr<ceres::CostFunction> sl(
-        detail::SegmentToLineCost::Create({2.0, 0.5}, {1.0, 3.0}, l.a(), l.b(), l.c(), 20.0));
-    std::unique_ptr<ceres::CostFunction> pp(
-        detail::PointToPointCost::Create({2.0, 0.5}, {1.0, -0.3}, 20.0));
-    ExpectJacobianMatchesNumeric(*pl, pose);
-    ExpectJacobianMatchesNumeric(*sl, pose);
-    ExpectJacobianMatchesNumeric(*pp, pose);
+    for (const double delta : {1e6, 2.0}) {
+      SCOPED_TRACE("theta " + std::to_string(theta) + ", huber " + std::to_string(delta));
+      const double pose[3] = {0.4, -1.2, theta};
+      for (const detail::ScanTerm& t : all) ExpectJacobianMatchesNumeric(detail::ScanTermsCost({t}, delta), pose);
+      ExpectJacobianMatchesNumeric(detail::ScanTermsCost(all, delta), pose);
+    }
   }
 }
 
 TEST(CostFunctions, SegmentTermIsTheIntegratedSquaredDistance) {
   // Residuals squared sum to (1/sigma^2) * integral over the segment of d(s)^2 ds.
-  const Line l = Line::FromImplicit(0.0, 1.0, -1.0);  // y = 1
-  const Eigen::Vector2d e1(0.0, 1.2), e2(3.0, 0.5);   // identity pose: d goes 0.2 .. -0.5
-  std::unique_ptr<ceres::CostFunction> f(
-      detail::SegmentToLineCost::Create(e1, e2, l.a(), l.b(), l.c(), 1.0));
+  detail::ScanTerm t;
+  t.kind = detail::ScanTerm::kSegmentLine;
+  t.px = 0.0, t.py = 1.2, t.p2x = 3.0, t.p2y = 0.5;  // identity pose: d goes 0.2 .. -0.5
+  t.a = 0.0, t.b = 1.0, t.c = -1.0;                   // y = 1
+  const double L = std::hypot(3.0, 0.7);
+  t.w = std::sqrt(L);
+  const double pose[3] = {0.0, 0.0, 0.0};
+  double r[2];
+  detail::EvaluateTerm(t, pose, 1.0, 0.0, r, nullptr);
+  const double d1 = 0.2, d2 = -0.5;
+  EXPECT_NEAR(r[0] * r[0] + r[1] * r[1], L / 3.0 * (d1 * d1 + d1 * d2 + d2 * d2), 1e-12);
+}
+
+TEST(CostFunctions, HuberResidualsSumToTheHuberCost) {
+  // Beyond the threshold r'^2 = 2 delta |r| - delta^2, as rho_Huber(r^2).
+  detail::ScanTerm t = MakeTerm(detail::ScanTerm::kPointLine, Line::FromImplicit(1.0, 0.0, -1.0));
+  t.px = 1.5, t.py = 0.0, t.w = 10.0;  // r = 10 * 0.5 = 5
   const double pose[3] = {0.0, 0.0, 0.0};
   const double* params[1] = {pose};
-  double r[2];
-  f->Evaluate(params, r, nullptr);
-  const double L = (e2 - e1).norm(), d1 = 0.2, d2 = -0.5;
-  EXPECT_NEAR(r[0] * r[0] + r[1] * r[1], L / 3.0 * (d1 * d1 + d1 * d2 + d2 * d2), 1e-12);
+  double r = 0.0;
+  detail::ScanTermsCost(std::vector<detail::ScanTerm>{t}, 2.0).Evaluate(params, &r, nullptr);
+  EXPECT_NEAR(r * r, 2.0 * 2.0 * 5.0 - 4.0, 1e-12);
 }
 
 TEST(Correlator, ValidateNamesEveryBrokenField) {

@@ -92,15 +92,35 @@ std::vector<ScanPoint> CollectPoints(const Scan& scan, const std::vector<Segment
   return out;
 }
 
-/// One association: the residual it makes and its distance at association time.
+/// One association: its whitened residual, and what it stands for.
 struct Term {
-  ceres::CostFunction* cost;
+  detail::ScanTerm term;
   Eigen::Vector2d p;       ///< scan point (or first endpoint), sensor frame
   Eigen::Vector2d p2;      ///< second endpoint (segment-segment)
   int map_segment = -1;    ///< -1 for point-point
   Eigen::Vector2d q;       ///< map point (point-point)
   double points = 1.0;     ///< scan points the term stands for (a clipped segment: several)
 };
+
+detail::ScanTerm PointLine(const Eigen::Vector2d& p, const Line& l, double w) {
+  detail::ScanTerm t;
+  t.kind = detail::ScanTerm::kPointLine;
+  t.px = p.x(), t.py = p.y(), t.a = l.a(), t.b = l.b(), t.c = l.c(), t.w = w;
+  return t;
+}
+detail::ScanTerm SegmentLine(const Eigen::Vector2d& p, const Eigen::Vector2d& p2, const Line& l,
+                             double inv_sigma) {
+  detail::ScanTerm t = PointLine(p, l, std::sqrt((p2 - p).norm()) * inv_sigma);
+  t.kind = detail::ScanTerm::kSegmentLine;
+  t.p2x = p2.x(), t.p2y = p2.y();
+  return t;
+}
+detail::ScanTerm PointPoint(const Eigen::Vector2d& p, const Eigen::Vector2d& q, double w) {
+  detail::ScanTerm t;
+  t.kind = detail::ScanTerm::kPointPoint;
+  t.px = p.x(), t.py = p.y(), t.qx = q.x(), t.qy = q.y(), t.w = w;
+  return t;
+}
 
 class Problem {
  public:
@@ -145,7 +165,7 @@ class Problem {
     const double inv_sigma = 1.0 / params_.point_sigma_m;
     if (params_.matcher == Matcher::kPointPoint) {
       if (auto q = map_.NearestPoint(p_map, gate)) {
-        terms.push_back({detail::PointToPointCost::Create(sp.p, *q, inv_sigma), sp.p, sp.p, -1, *q, 1.0});
+        terms.push_back({PointPoint(sp.p, *q, inv_sigma), sp.p, sp.p, -1, *q, 1.0});
       }
       return;
     }
@@ -163,8 +183,7 @@ class Problem {
     }
     if (best < 0) return;
     const Line& l = map_.segments()[static_cast<std::size_t>(best)].segment.line;
-    terms.push_back({detail::PointToLineCost::Create(sp.p, l.a(), l.b(), l.c(), inv_sigma), sp.p,
-                     sp.p, best, Eigen::Vector2d::Zero(), 1.0});
+    terms.push_back({PointLine(sp.p, l, inv_sigma), sp.p, sp.p, best, Eigen::Vector2d::Zero(), 1.0});
   }
 
   // A scan segment matches every visible map segment of similar direction that it overlaps
@@ -187,9 +206,8 @@ class Problem {
       const Eigen::Vector2d c2 = s.start + (hi - ta) / (tb - ta) * (s.end - s.start);
       const Line& l = m.segment.line;
       if (0.5 * (l.Distance(T * c1) + l.Distance(T * c2)) > gate) continue;
-      terms.push_back({detail::SegmentToLineCost::Create(c1, c2, l.a(), l.b(), l.c(),
-                                                         1.0 / params_.point_sigma_m),
-                       c1, c2, id, Eigen::Vector2d::Zero(), (hi - lo) / std::abs(tb - ta) * s.num_points});
+      terms.push_back({SegmentLine(c1, c2, l, 1.0 / params_.point_sigma_m), c1, c2, id,
+                       Eigen::Vector2d::Zero(), (hi - lo) / std::abs(tb - ta) * s.num_points});
     }
   }
 
@@ -212,22 +230,16 @@ double Mahalanobis(const Pose2& T, const PosePrior& prior) {
   return std::sqrt(d.dot(prior.covariance.inverse() * d));
 }
 
-/// J^T J of the given residual blocks at the current parameters (3 x 3).
-Eigen::Matrix3d Information(ceres::Problem& problem,
-                            const std::vector<ceres::ResidualBlockId>& blocks) {
-  ceres::Problem::EvaluateOptions options;
-  options.residual_blocks = blocks;
-  ceres::CRSMatrix jacobian;
-  problem.Evaluate(options, nullptr, nullptr, nullptr, &jacobian);
-  Eigen::Matrix3d info = Eigen::Matrix3d::Zero();
-  for (int row = 0; row < jacobian.num_rows; ++row) {
-    Eigen::Vector3d j = Eigen::Vector3d::Zero();
-    for (int k = jacobian.rows[static_cast<std::size_t>(row)]; k < jacobian.rows[static_cast<std::size_t>(row) + 1]; ++k) {
-      j(jacobian.cols[static_cast<std::size_t>(k)]) = jacobian.values[static_cast<std::size_t>(k)];
-    }
-    info += j * j.transpose();
-  }
-  return info;
+/// J^T J of a cost function with one 3-parameter block at `pose`.
+Eigen::Matrix3d Information(const ceres::CostFunction& cost, const double* pose) {
+  const auto m = static_cast<std::size_t>(cost.num_residuals());
+  std::vector<double> r(m), J(3 * m);
+  const double* params[1] = {pose};
+  double* jac[1] = {J.data()};
+  cost.Evaluate(params, r.data(), jac);
+  const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> Jm(
+      J.data(), static_cast<Eigen::Index>(m), 3);
+  return Jm.transpose() * Jm;
 }
 
 struct RoundOutcome {
@@ -240,25 +252,33 @@ struct RoundOutcome {
 
 }  // namespace
 
-// One association + solve round on `pose` (x, y, theta), in place.
+// One association + solve round on `pose` (x, y, theta), in place. All scan terms form one
+// residual block (robust per residual); the prior is a second block.
 static RoundOutcome SolveRound(const Problem& assoc, const CorrelatorParams& params,
-                               const PosePrior* prior, double gate, double* pose) {
+                               const PosePrior* prior, double gate, bool information,
+                               double* pose) {
   RoundOutcome out;
   out.terms = assoc.Associate(Pose2(pose[0], pose[1], pose[2]), gate);
+  std::vector<detail::ScanTerm> scan_terms;
+  scan_terms.reserve(out.terms.size());
+  for (const Term& t : out.terms) scan_terms.push_back(t.term);
   ceres::Problem problem;
-  auto* loss = new ceres::HuberLoss(params.huber_sigmas);
-  std::vector<ceres::ResidualBlockId> scan_blocks;
-  scan_blocks.reserve(out.terms.size());
-  for (const Term& t : out.terms) scan_blocks.push_back(problem.AddResidualBlock(t.cost, loss, pose));
-  if (scan_blocks.empty()) delete loss;
-  std::vector<ceres::ResidualBlockId> all_blocks = scan_blocks;
+  auto* scan_cost = new detail::ScanTermsCost(std::move(scan_terms), params.huber_sigmas);
+  if (scan_cost->num_residuals() > 0) {
+    problem.AddResidualBlock(scan_cost, nullptr, pose);
+  } else {
+    delete scan_cost;
+    scan_cost = nullptr;
+  }
+  Eigen::Matrix3d prior_information = Eigen::Matrix3d::Zero();
   if (prior != nullptr) {
     const Eigen::Vector3d mean(prior->T_map_sensor.x(), prior->T_map_sensor.y(),
                                prior->T_map_sensor.theta());
-    all_blocks.push_back(problem.AddResidualBlock(
-        detail::PosePriorCost::Create(mean, SqrtInformation(prior->covariance)), nullptr, pose));
+    prior_information = prior->covariance.inverse();
+    problem.AddResidualBlock(
+        detail::PosePriorCost::Create(mean, SqrtInformation(prior->covariance)), nullptr, pose);
   }
-  if (all_blocks.empty()) return out;
+  if (problem.NumResidualBlocks() == 0) return out;
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::DENSE_QR;
   options.max_num_iterations = params.max_iterations;
@@ -268,8 +288,10 @@ static RoundOutcome SolveRound(const Problem& assoc, const CorrelatorParams& par
   ceres::Solve(options, &problem, &summary);
   out.iterations = static_cast<int>(summary.iterations.size());
   out.cost = summary.final_cost;
-  out.scan_information = Information(problem, scan_blocks);
-  out.information = Information(problem, all_blocks);
+  if (information) {  // only rounds that may be the last need it
+    if (scan_cost != nullptr) out.scan_information = Information(*scan_cost, pose);
+    out.information = out.scan_information + prior_information;
+  }
   return out;
 }
 
@@ -323,7 +345,8 @@ static RoundOutcome Rounds(const Problem& assoc, const CorrelatorParams& params,
                          : 1.0;
     const double gate = params.initial_gate_m * std::pow(params.final_gate_m / params.initial_gate_m, f);
     const Pose2 before(pose[0], pose[1], pose[2]);
-    last = SolveRound(assoc, params, prior, gate, pose);
+    const bool final_gate = round >= params.gate_rounds - 1 || round + 1 == params.rounds;
+    last = SolveRound(assoc, params, prior, gate, final_gate, pose);
     iterations += last.iterations;
     const Pose2 step = before.Between(Pose2(pose[0], pose[1], pose[2]));
     if (round > first_round && gate <= params.final_gate_m * 1.0001 &&

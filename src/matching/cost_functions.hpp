@@ -7,104 +7,124 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <utility>
+#include <vector>
 
 namespace navmap::detail {
 
-/// Segment-point: signed distance (eq. 9) of a scan point p to a map line a x + b y + c = 0
-/// after p_map = R(theta) p + t, whitened. Analytic Jacobian:
-/// d/dt = (a, b), d/dtheta = n . (dR/dtheta p) with dR/dtheta p = (-s px - c py, c px - s py).
-class PointToLineCost final : public ceres::SizedCostFunction<1, 3> {
- public:
-  PointToLineCost(const Eigen::Vector2d& p, double la, double lb, double lc, double w)
-      : px_(p.x()), py_(p.y()), a_(la), b_(lb), c_(lc), w_(w) {}
+/// One whitened scan term of the correlator, in the sensor frame:
+/// - kPointLine (segment-point): signed distance (eq. 9) of p to the map line a x + b y + c = 0;
+/// - kSegmentLine (segment-segment): the integral of the squared distance of the scan segment
+///   p..p2 (length L) to the map line, L/3 (d1^2 + d1 d2 + d2^2), as two residuals
+///   sqrt(L) (d1 + d2) / 2 (offset) and sqrt(L) (d1 - d2) / (2 sqrt 3) (angle);
+/// - kPointPoint (point-point): R p + t - q.
+struct ScanTerm {
+  enum Kind : unsigned char { kPointLine, kSegmentLine, kPointPoint };
+  Kind kind = kPointLine;
+  double px = 0, py = 0;    ///< scan point, or first endpoint
+  double p2x = 0, p2y = 0;  ///< second endpoint (kSegmentLine)
+  double a = 0, b = 0, c = 0;  ///< map line (kPointLine, kSegmentLine)
+  double qx = 0, qy = 0;    ///< map point (kPointPoint)
+  double w = 1;             ///< 1 / sigma (kSegmentLine: sqrt(L) / sigma)
 
-  bool Evaluate(double const* const* params, double* r, double** jac) const override {
-    const double* pose = params[0];
-    const double c = std::cos(pose[2]), s = std::sin(pose[2]);
-    const double qx = c * px_ - s * py_ + pose[0], qy = s * px_ + c * py_ + pose[1];
-    r[0] = w_ * (a_ * qx + b_ * qy + c_);
-    if (jac != nullptr && jac[0] != nullptr) {
-      jac[0][0] = w_ * a_;
-      jac[0][1] = w_ * b_;
-      jac[0][2] = w_ * (a_ * (-s * px_ - c * py_) + b_ * (c * px_ - s * py_));
-    }
-    return true;
-  }
-  static ceres::CostFunction* Create(const Eigen::Vector2d& p, double a, double b, double c,
-                                     double inv_sigma) {
-    return new PointToLineCost(p, a, b, c, inv_sigma);
-  }
-
- private:
-  double px_, py_, a_, b_, c_, w_;
+  [[nodiscard]] int residuals() const { return kind == kPointLine ? 1 : 2; }
 };
 
-/// Segment-segment: the integral of the squared distance of the scan segment (from e1 to e2,
-/// length L) to the map line, L/3 (d1^2 + d1 d2 + d2^2), as the squared norm of two residuals:
-/// sqrt(L) (d1 + d2) / 2 (offset) and sqrt(L) (d1 - d2) / (2 sqrt 3) (angle).
-class SegmentToLineCost final : public ceres::SizedCostFunction<2, 3> {
- public:
-  SegmentToLineCost(const Eigen::Vector2d& e1, const Eigen::Vector2d& e2, double la, double lb,
-                    double lc, double inv_sigma)
-      : d1_(e1, la, lb, lc, 1.0), d2_(e2, la, lb, lc, 1.0),
-        w_(std::sqrt((e2 - e1).norm()) * inv_sigma) {}
-
-  bool Evaluate(double const* const* params, double* r, double** jac) const override {
-    double d1, d2, j1[3], j2[3];
-    double* jp1[1] = {j1};
-    double* jp2[1] = {j2};
-    const bool want = jac != nullptr && jac[0] != nullptr;
-    d1_.Evaluate(params, &d1, want ? jp1 : nullptr);
-    d2_.Evaluate(params, &d2, want ? jp2 : nullptr);
-    const double k0 = 0.5 * w_, k1 = w_ / (2.0 * std::sqrt(3.0));
+/// Residuals of one term at pose (x, y, theta) with c = cos theta, s = sin theta, and, if J is
+/// not null, their Jacobian rows (3 per residual). Analytic: d(R p + t)/dt = I and
+/// d(R p + t)/dtheta = (-s px - c py, c px - s py).
+inline void EvaluateTerm(const ScanTerm& t, const double* pose, double c, double s, double* r,
+                         double* J) {
+  auto distance = [&](double px, double py, double* jrow) {
+    const double qx = c * px - s * py + pose[0], qy = s * px + c * py + pose[1];
+    if (jrow != nullptr) {
+      jrow[0] = t.a;
+      jrow[1] = t.b;
+      jrow[2] = t.a * (-s * px - c * py) + t.b * (c * px - s * py);
+    }
+    return t.a * qx + t.b * qy + t.c;
+  };
+  if (t.kind == ScanTerm::kPointLine) {
+    r[0] = t.w * distance(t.px, t.py, J);
+    if (J != nullptr) {
+      for (int k = 0; k < 3; ++k) J[k] *= t.w;
+    }
+  } else if (t.kind == ScanTerm::kSegmentLine) {
+    double j1[3], j2[3];
+    const double d1 = distance(t.px, t.py, j1), d2 = distance(t.p2x, t.p2y, j2);
+    const double k0 = 0.5 * t.w, k1 = t.w / (2.0 * std::sqrt(3.0));
     r[0] = k0 * (d1 + d2);
     r[1] = k1 * (d1 - d2);
-    if (want) {
-      for (int i = 0; i < 3; ++i) {
-        jac[0][i] = k0 * (j1[i] + j2[i]);
-        jac[0][3 + i] = k1 * (j1[i] - j2[i]);
+    if (J != nullptr) {
+      for (int k = 0; k < 3; ++k) {
+        J[k] = k0 * (j1[k] + j2[k]);
+        J[3 + k] = k1 * (j1[k] - j2[k]);
       }
     }
-    return true;
+  } else {
+    r[0] = t.w * (c * t.px - s * t.py + pose[0] - t.qx);
+    r[1] = t.w * (s * t.px + c * t.py + pose[1] - t.qy);
+    if (J != nullptr) {
+      J[0] = t.w, J[1] = 0.0, J[2] = t.w * (-s * t.px - c * t.py);
+      J[3] = 0.0, J[4] = t.w, J[5] = t.w * (c * t.px - s * t.py);
+    }
   }
-  static ceres::CostFunction* Create(const Eigen::Vector2d& e1, const Eigen::Vector2d& e2,
-                                     double a, double b, double c, double inv_sigma) {
-    return new SegmentToLineCost(e1, e2, a, b, c, inv_sigma);
-  }
+}
 
- private:
-  PointToLineCost d1_, d2_;
-  double w_;
-};
-
-/// Point-point: the transformed scan point minus its map point, whitened.
-class PointToPointCost final : public ceres::SizedCostFunction<2, 3> {
+/// All scan terms as one residual block (one sin/cos per evaluation instead of one per term),
+/// each term under a Huber loss of threshold `delta` (in sigmas) on its squared norm s = |r|^2,
+/// as Ceres applies a loss to a residual block, written into the residuals themselves:
+/// r' = k r with k = sqrt(rho(s) / s), rho(s) = 2 delta sqrt(s) - delta^2 beyond delta^2, so
+/// that |r'|^2 = rho(s); its exact Jacobian is k J + r (dk/ds) 2 r^T J.
+class ScanTermsCost final : public ceres::CostFunction {
  public:
-  PointToPointCost(const Eigen::Vector2d& p, const Eigen::Vector2d& q, double w)
-      : px_(p.x()), py_(p.y()), qx_(q.x()), qy_(q.y()), w_(w) {}
+  ScanTermsCost(std::vector<ScanTerm> terms, double delta)
+      : terms_(std::move(terms)), delta_(delta) {
+    int n = 0;
+    for (const ScanTerm& t : terms_) n += t.residuals();
+    set_num_residuals(n);
+    mutable_parameter_block_sizes()->push_back(3);
+  }
 
-  bool Evaluate(double const* const* params, double* r, double** jac) const override {
+  bool Evaluate(double const* const* params, double* residuals, double** jac) const override {
     const double* pose = params[0];
     const double c = std::cos(pose[2]), s = std::sin(pose[2]);
-    r[0] = w_ * (c * px_ - s * py_ + pose[0] - qx_);
-    r[1] = w_ * (s * px_ + c * py_ + pose[1] - qy_);
-    if (jac != nullptr && jac[0] != nullptr) {
-      jac[0][0] = w_;
-      jac[0][1] = 0.0;
-      jac[0][2] = w_ * (-s * px_ - c * py_);
-      jac[0][3] = 0.0;
-      jac[0][4] = w_;
-      jac[0][5] = w_ * (c * px_ - s * py_);
+    double* J = jac != nullptr ? jac[0] : nullptr;
+    int row = 0;
+    for (const ScanTerm& t : terms_) {
+      double* Jt = J != nullptr ? J + 3 * row : nullptr;
+      EvaluateTerm(t, pose, c, s, residuals + row, Jt);
+      Robustify(t.residuals(), residuals + row, Jt);
+      row += t.residuals();
     }
     return true;
   }
-  static ceres::CostFunction* Create(const Eigen::Vector2d& p, const Eigen::Vector2d& q,
-                                     double inv_sigma) {
-    return new PointToPointCost(p, q, inv_sigma);
-  }
+
+  [[nodiscard]] const std::vector<ScanTerm>& terms() const { return terms_; }
 
  private:
-  double px_, py_, qx_, qy_, w_;
+  void Robustify(int m, double* r, double* J) const {
+    double sq = 0.0;
+    for (int i = 0; i < m; ++i) sq += r[i] * r[i];
+    const double d2 = delta_ * delta_;
+    if (sq <= d2) return;
+    const double norm = std::sqrt(sq);
+    const double k = std::sqrt((2.0 * delta_ * norm - d2) / sq);
+    if (J != nullptr) {
+      const double dk_ds = (-delta_ / (sq * norm) + d2 / (sq * sq)) / (2.0 * k);
+      double rTJ[3] = {0.0, 0.0, 0.0};
+      for (int i = 0; i < m; ++i) {
+        for (int j = 0; j < 3; ++j) rTJ[j] += r[i] * J[3 * i + j];
+      }
+      for (int i = 0; i < m; ++i) {
+        for (int j = 0; j < 3; ++j) J[3 * i + j] = k * J[3 * i + j] + r[i] * dk_ds * 2.0 * rTJ[j];
+      }
+    }
+    for (int i = 0; i < m; ++i) r[i] *= k;
+  }
+
+  std::vector<ScanTerm> terms_;
+  double delta_;
 };
 
 /// The odometry prior: L (pose - mean), with L^T L the inverse covariance and the angle
