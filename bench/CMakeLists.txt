@@ -4,3 +4,8 @@ target_link_libraries(segment_bench PRIVATE navmap::navmap navmap_warnings bench
 target_include_directories(segment_bench PRIVATE ${PROJECT_SOURCE_DIR}/test)
 target_compile_definitions(segment_bench PRIVATE NAVMAP_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
                                                  NAVMAP_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+
+# CARMEN log -> MRPT rawlog with the log's own timestamps, for bench/compare_icp_slam.
+add_executable(carmen_to_rawlog carmen_to_rawlog.cpp)
+target_link_libraries(carmen_to_rawlog PRIVATE navmap::navmap navmap_warnings
+                                               mrpt::obs mrpt::io mrpt::serialization mrpt::poses)

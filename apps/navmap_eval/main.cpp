@@ -1,0 +1,163 @@
+// navmap_eval: evaluates a TUM trajectory against a relations file (Kümmerle et al. 2009).
+// See README.md next to this file.
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "navmap/error.hpp"
+#include "navmap/eval/relations.hpp"
+#include "navmap/eval/trajectory.hpp"
+
+namespace {
+
+constexpr int kExitOk = 0, kExitRuntime = 1, kExitUsage = 2, kExitInput = 3, kExitNoMatch = 4;
+/// Skipped relations listed one by one before the rest are only counted.
+constexpr std::size_t kMaxListedSkips = 10;
+
+struct Options {
+  std::string trajectory, relations, json;
+  navmap::eval::RelationsParams params;
+};
+
+void Usage(FILE* f) {
+  std::fprintf(f,
+               "usage: navmap_eval TRAJ RELATIONS [--json out.json] [--max-dt S]\n"
+               "TRAJ is a TUM trajectory (stamp x y z qx qy qz qw); RELATIONS a relations file\n"
+               "(t1 t2 x y z roll pitch yaw, Kuemmerle et al. 2009).\n"
+               "  --json     also write the result as one JSON object\n"
+               "  --max-dt   largest stamp difference to match a relation time to a pose [s]\n"
+               "             (default 0.01)\n"
+               "Exit codes: 0 ok, 1 runtime error, 2 usage, 3 bad input, 4 no relation matched.\n");
+}
+
+[[noreturn]] void UsageError(const std::string& what) {
+  std::fprintf(stderr, "navmap_eval: error: %s\n", what.c_str());
+  Usage(stderr);
+  std::exit(kExitUsage);
+}
+
+Options ParseArgs(int argc, char** argv) {
+  Options o;
+  std::vector<std::string> positional;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) UsageError(a + " needs a value");
+      return argv[++i];
+    };
+    if (a == "-h" || a == "--help") {
+      Usage(stdout);
+      std::exit(kExitOk);
+    } else if (a == "--json") {
+      o.json = value();
+    } else if (a == "--max-dt") {
+      const std::string text = value();
+      char* end = nullptr;
+      o.params.max_dt_s = std::strtod(text.c_str(), &end);
+      if (end == text.c_str() || *end != '\0') UsageError("--max-dt: not a number: '" + text + "'");
+    } else if (a.size() > 1 && a[0] == '-') {
+      UsageError("unknown option " + a);
+    } else {
+      positional.push_back(a);
+    }
+  }
+  if (positional.size() != 2) {
+    UsageError("expected TRAJ and RELATIONS, got " + std::to_string(positional.size()) +
+               " arguments");
+  }
+  o.trajectory = positional[0];
+  o.relations = positional[1];
+  for (const navmap::Violation& v : o.params.Validate()) {
+    UsageError("--max-dt " + v.value + ": " + v.rule);
+  }
+  return o;
+}
+
+std::string JsonString(const std::string& s) {
+  std::string out = "\"";
+  for (const char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(c));
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+void WriteJson(const Options& o, std::size_t poses, const navmap::eval::RelationsResult& r) {
+  std::ofstream out(o.json);
+  if (!out) throw navmap::Error(o.json + ": cannot open for writing");
+  // The library's object, with the inputs in front.
+  out << "{\"trajectory\": " << JsonString(o.trajectory)
+      << ", \"relations\": " << JsonString(o.relations) << ", \"poses\": " << poses << ", "
+      << navmap::eval::ToJson(r).substr(1) << "\n";
+  out.close();
+  if (!out) throw navmap::Error(o.json + ": cannot write");
+}
+
+void PrintSkipped(const std::string& relations_path,
+                  const std::vector<navmap::eval::Relation>& relations,
+                  const navmap::eval::RelationsResult& r) {
+  if (r.skipped == 0) return;
+  std::printf("skipped %ld relation(s): no trajectory pose within %g s of t1 or t2\n", r.skipped,
+              r.max_dt_s);
+  for (std::size_t i = 0; i < r.skipped_relations.size() && i < kMaxListedSkips; ++i) {
+    const navmap::eval::SkippedRelation& s = r.skipped_relations[i];
+    const navmap::eval::Relation& rel = relations[s.relation];
+    std::printf("  %s:%ld: t1 %.6f (nearest pose %.3g s away), t2 %.6f (%.3g s away)\n",
+                relations_path.c_str(), rel.line, rel.t1_s, s.dt1_s, rel.t2_s, s.dt2_s);
+  }
+  if (r.skipped_relations.size() > kMaxListedSkips) {
+    std::printf("  ... and %zu more\n", r.skipped_relations.size() - kMaxListedSkips);
+  }
+}
+
+int Run(const Options& o) {
+  const navmap::eval::Trajectory trajectory = navmap::eval::ReadTum(o.trajectory);
+  const std::vector<navmap::eval::Relation> relations = navmap::eval::ReadRelations(o.relations);
+  const navmap::eval::RelationsResult r =
+      navmap::eval::EvaluateRelations(trajectory, relations, o.params);
+  if (!o.json.empty()) WriteJson(o, trajectory.size(), r);
+  if (!r.ok()) {
+    PrintSkipped(o.relations, relations, r);
+    std::fprintf(stderr,
+                 "navmap_eval: error: %s: none of the %zu relations of %s matched a pose within "
+                 "%g s (%zu poses)\n",
+                 o.trajectory.c_str(), relations.size(), o.relations.c_str(), r.max_dt_s,
+                 trajectory.size());
+    return kExitNoMatch;
+  }
+  std::printf(
+      "translational error: %.3f +- %.3f m (max %.3f), rotational error: %.2f +- %.2f deg "
+      "(max %.2f), relations: %ld used, %ld skipped\n",
+      r.translational_m.mean, r.translational_m.std, r.translational_m.max, r.rotational_deg.mean,
+      r.rotational_deg.std, r.rotational_deg.max, r.used, r.skipped);
+  PrintSkipped(o.relations, relations, r);
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = ParseArgs(argc, argv);
+  try {
+    return Run(o);
+  } catch (const navmap::ParseError& e) {
+    std::fprintf(stderr, "navmap_eval: error: %s\n", e.what());
+    return kExitInput;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "navmap_eval: error: %s\n", e.what());
+    return kExitRuntime;
+  }
+}

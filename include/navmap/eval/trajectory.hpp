@@ -1,0 +1,187 @@
+#pragma once
+/// @file
+/// Planar trajectories in the TUM format, one pose a line: `stamp x y z qx qy qz qw`
+/// (seconds, metres, unit quaternion). navmap writes z = 0 and a rotation about z only, and the
+/// stamp with 6 decimals, which keeps the microseconds of CARMEN ipc timestamps (~1.1e9 s).
+/// Reading projects any pose onto the plane: z is ignored and the heading is the yaw of the
+/// (normalised) quaternion. '#' starts a comment; blank lines are skipped.
+
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <utility>
+#include <vector>
+
+#include "navmap/error.hpp"
+#include "navmap/geometry/pose2.hpp"
+
+namespace navmap::eval {
+
+/// A pose of the robot in the world frame at a time.
+struct StampedPose2 {
+  double stamp_s = 0.0;  ///< seconds, as in the log the trajectory comes from
+  Pose2 T_world_robot;
+};
+
+using Trajectory = std::vector<StampedPose2>;
+
+namespace detail {
+
+/// Splits `line` at blanks, dropping everything from the first '#'.
+inline std::vector<std::string_view> SplitFields(std::string_view line) {
+  line = line.substr(0, line.find('#'));
+  std::vector<std::string_view> fields;
+  std::size_t i = 0;
+  while (true) {
+    while (i < line.size() && std::strchr(" \t\r\v\f", line[i]) != nullptr) ++i;
+    if (i == line.size()) return fields;
+    const std::size_t begin = i;
+    while (i < line.size() && std::strchr(" \t\r\v\f", line[i]) == nullptr) ++i;
+    fields.push_back(line.substr(begin, i - begin));
+  }
+}
+
+/// Parses the whole of `token` as a finite number; throws ParseError naming `field` otherwise.
+inline double ParseField(std::string_view token, const char* field, const std::string& file,
+                         long line) {
+  double value = 0.0;
+  const char* begin = token.data() + (!token.empty() && token.front() == '+' ? 1 : 0);
+  const char* end = token.data() + token.size();
+  const auto [ptr, ec] = std::from_chars(begin, end, value);
+  const char* problem = nullptr;
+  if (ptr != end || begin == end || *begin == '+' ||
+      (ec != std::errc() && ec != std::errc::result_out_of_range)) {
+    problem = "not a number";
+  } else if (ec == std::errc::result_out_of_range) {
+    problem = "out of range";
+  } else if (!std::isfinite(value)) {
+    problem = "not finite";
+  }
+  if (problem != nullptr) {
+    throw ParseError(
+        file, line,
+        std::string("field '") + field + "': " + problem + ": '" + std::string(token) + "'");
+  }
+  return value;
+}
+
+struct FileCloser {
+  void operator()(std::FILE* f) const { std::fclose(f); }
+};
+
+}  // namespace detail
+
+/// Writes a TUM trajectory one pose at a time. Every failure throws navmap::Error with the path
+/// and the system's reason; since output is buffered, a full disk may only show in Close().
+class TumWriter {
+ public:
+  /// Creates (truncates) `path`. Throws Error if it cannot be opened for writing.
+  explicit TumWriter(std::string path) : path_(std::move(path)) {
+    errno = 0;
+    file_.reset(std::fopen(path_.c_str(), "w"));
+    if (!file_) Fail("cannot open for writing");
+  }
+
+  /// Appends one pose. Throws Error if the write fails or after Close().
+  void Write(double stamp_s, const Pose2& T_world_robot) {
+    if (!file_) throw Error(path_ + ": write after Close()");
+    const double half = 0.5 * T_world_robot.theta();
+    errno = 0;
+    if (std::fprintf(file_.get(), "%.6f %.9f %.9f 0 0 0 %.12f %.12f\n", stamp_s, T_world_robot.x(),
+                     T_world_robot.y(), std::sin(half), std::cos(half)) < 0) {
+      Fail("cannot write");
+    }
+    ++poses_written_;
+  }
+  void Write(const StampedPose2& pose) { Write(pose.stamp_s, pose.T_world_robot); }
+
+  /// Flushes and closes the file. Throws Error if the buffered data cannot be written.
+  /// Calling it again does nothing; the destructor closes without throwing.
+  void Close() {
+    if (!file_) return;
+    errno = 0;
+    const bool flushed = std::fflush(file_.get()) == 0 && std::ferror(file_.get()) == 0;
+    const bool closed = std::fclose(file_.release()) == 0;
+    if (!flushed || !closed) Fail("cannot write");
+  }
+
+  [[nodiscard]] long poses_written() const { return poses_written_; }
+  [[nodiscard]] const std::string& path() const { return path_; }
+
+ private:
+  [[noreturn]] void Fail(const char* what) const {
+    const int err = errno;
+    throw Error(path_ + ": " + what + (err != 0 ? std::string(": ") + std::strerror(err) : ""));
+  }
+
+  std::string path_;
+  std::unique_ptr<std::FILE, detail::FileCloser> file_;
+  long poses_written_ = 0;
+};
+
+/// Writes a whole trajectory to `path`. Throws Error if it cannot be written.
+inline void WriteTum(const std::string& path, const Trajectory& trajectory) {
+  TumWriter writer(path);
+  for (const StampedPose2& pose : trajectory) writer.Write(pose);
+  writer.Close();
+}
+
+/// Parses one TUM line into `pose`; returns false for a blank or comment-only line.
+/// Throws ParseError(file, line, what), `what` naming the field and the rule it breaks.
+inline bool ParseTumLine(std::string_view text, const std::string& file, long line,
+                         StampedPose2& pose) {
+  static const char* const kFields[] = {"stamp", "x", "y", "z", "qx", "qy", "qz", "qw"};
+  constexpr std::size_t kCount = sizeof kFields / sizeof kFields[0];
+  const auto fields = detail::SplitFields(text);
+  if (fields.empty()) return false;
+  if (fields.size() != kCount) {
+    throw ParseError(
+        file, line,
+        "expected 8 fields (stamp x y z qx qy qz qw), found " + std::to_string(fields.size()));
+  }
+  double v[kCount];
+  for (std::size_t i = 0; i < kCount; ++i)
+    v[i] = detail::ParseField(fields[i], kFields[i], file, line);
+  const double qx = v[4], qy = v[5], qz = v[6], qw = v[7];
+  const double norm = std::sqrt(qx * qx + qy * qy + qz * qz + qw * qw);
+  if (!(norm > 1e-9)) throw ParseError(file, line, "quaternion (qx qy qz qw): zero norm");
+  // Yaw of the normalised quaternion (the z-y-x Euler angle about z).
+  const double yaw = std::atan2(2.0 * (qw * qz + qx * qy), norm * norm - 2.0 * (qy * qy + qz * qz));
+  pose.stamp_s = v[0];
+  pose.T_world_robot = Pose2(v[1], v[2], yaw);
+  return true;
+}
+
+/// Reads a TUM trajectory, poses in file order. Throws ParseError(path, 0, ...) if the file cannot
+/// be opened, and ParseError(path, line, ...) at the first bad line.
+inline Trajectory ReadTum(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw ParseError(path, 0, "is a directory");
+  errno = 0;
+  std::ifstream in(path);
+  if (!in) {
+    throw ParseError(
+        path, 0,
+        std::string("cannot open: ") + (errno != 0 ? std::strerror(errno) : "unknown error"));
+  }
+  Trajectory trajectory;
+  std::string text;
+  long line = 0;
+  StampedPose2 pose;
+  while (std::getline(in, text)) {
+    ++line;
+    if (ParseTumLine(text, path, line, pose)) trajectory.push_back(pose);
+  }
+  if (in.bad()) throw ParseError(path, line + 1, "read error");
+  return trajectory;
+}
+
+}  // namespace navmap::eval
