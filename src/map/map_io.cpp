@@ -100,7 +100,9 @@ std::string SizeCaption(const NavMap& map) {
 void SaveMapSvg(const NavMap& map, const std::string& path, const std::vector<Pose2>& trajectory,
                 const std::vector<Pose2>& odometry_trajectory, const MapSvgOptions& options) {
   io::SvgWriter svg;
-  svg.Circle({0.0, 0.0}, 0.0, "fill:none;stroke:none");  // the map origin keeps the bounds defined
+  if (map.empty() && trajectory.empty()) {
+    svg.Circle({0.0, 0.0}, 0.0, "fill:none;stroke:none");  // keeps an empty picture's bounds defined
+  }
   if (options.draw_free_space) {
     for (VisibilityPolygon& vp : map.VisibilityPolygons()) {
       vp.vertices.push_back(vp.vertices.front());
