@@ -154,21 +154,34 @@ inline bool NearStoredPose(const MapState& map, const Pose2& T) {
   });
 }
 
-/// Fraction of sample points of the scan's free area (at 15, 40, 65 and 90 % of the free range
-/// of every second beam) that no stored polygon covers yet.
-inline double NewFraction(const MapState& map, const Scan& scan, const Pose2& T) {
+/// Whether at least `min_fraction` of the sample points of the scan's free area (at 20, 55 and
+/// 90 % of the free range of every fourth beam) are not yet covered by a stored polygon. Stops
+/// as soon as the answer is known.
+inline bool EnoughNewFreeSpace(const MapState& map, const Scan& scan, const Pose2& T,
+                               double min_fraction) {
+  constexpr double kFractions[] = {0.2, 0.55, 0.9};
+  constexpr std::size_t kStride = 4;
   const std::size_t n = std::min(scan.ranges_m.size(), scan.angles_rad.size());
-  long total = 0, uncovered = 0;
-  for (std::size_t i = 0; i < n; i += 2) {
+  long total = 0;
+  for (std::size_t i = 0; i < n; i += kStride) {
+    const double r = FreeRange(scan, i, map.params);
+    if (r > 0.0 && std::isfinite(r)) total += 3;
+  }
+  if (total == 0) return false;
+  const long needed = std::max(1L, static_cast<long>(std::ceil(min_fraction * static_cast<double>(total))));
+  long uncovered = 0, seen = 0;
+  for (std::size_t i = 0; i < n; i += kStride) {
     const double r = FreeRange(scan, i, map.params), a = scan.angles_rad[i];
     if (!(r > 0.0) || !std::isfinite(r)) continue;
-    for (const double f : {0.15, 0.4, 0.65, 0.9}) {
-      ++total;
-      if (!SeenFree(map, T * Eigen::Vector2d(f * r * std::cos(a), f * r * std::sin(a))))
-        ++uncovered;
+    const Eigen::Vector2d dir(std::cos(a), std::sin(a));
+    for (const double f : kFractions) {
+      ++seen;
+      if (!SeenFree(map, T * Eigen::Vector2d(f * r * dir))) ++uncovered;
+      if (uncovered >= needed) return true;
+      if (uncovered + (total - seen) < needed) return false;
     }
   }
-  return total > 0 ? static_cast<double>(uncovered) / static_cast<double>(total) : 0.0;
+  return false;
 }
 
 /// Whether the scan's visibility polygon adds to what is known free: always when its own
@@ -177,8 +190,7 @@ inline double NewFraction(const MapState& map, const Scan& scan, const Pose2& T)
 inline bool AddsFreeSpace(const MapState& map, const Scan& scan, const Pose2& T) {
   if (map.polygons.empty() || !SeenFree(map, T.translation())) return true;
   if (NearStoredPose(map, T)) return false;
-  const double fresh = NewFraction(map, scan, T);
-  return fresh > 0.0 && fresh >= map.params.visibility_min_new_fraction;
+  return EnoughNewFreeSpace(map, scan, T, map.params.visibility_min_new_fraction);
 }
 
 /// Stores the scan's visibility polygon if it adds to what is known free; true if stored.

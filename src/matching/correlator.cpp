@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <unordered_map>
 
 #include "cost_functions.hpp"
 #include "navmap/segmentation/params.hpp"
@@ -131,6 +132,7 @@ class Problem {
   // Builds the terms of one round at the current pose.
   std::vector<Term> Associate(const Pose2& T, double gate) const {
     std::vector<Term> terms;
+    cell_cache_.clear();
     if (params_.matcher == Matcher::kSegmentSegment) {
       for (const Segment& s : segments_) AssociateSegment(T, s, gate, terms);
     } else {
@@ -169,10 +171,9 @@ class Problem {
       }
       return;
     }
-    map_.SegmentsNear(p_map, gate, near_);
     int best = -1;
     double best_d = gate;
-    for (int id : near_) {
+    for (int id : CandidatesNear(p_map, gate)) {
       const MapSegment& m = map_.segments()[static_cast<std::size_t>(id)];
       if (!Visible(m, T) || !NormalsAgree(sp.normal, T, m)) continue;
       const double d = m.segment.DistanceTo(p_map);
@@ -215,7 +216,30 @@ class Problem {
   const CorrelatorParams& params_;
   const std::vector<ScanPoint>& points_;
   const std::vector<Segment>& segments_;
+  // Map segments near the cell of p, queried once per cell and round: every segment within
+  // `gate` of any point of the cell (the exact distance is checked per point).
+  const std::vector<int>& CandidatesNear(const Eigen::Vector2d& p, double gate) const {
+    constexpr double kCell = 0.5;
+    const long long cx = static_cast<long long>(std::floor(p.x() / kCell));
+    const long long cy = static_cast<long long>(std::floor(p.y() / kCell));
+    const long long key = cx * 73856093LL ^ cy * 19349663LL;
+    auto it = cell_cache_.find(key);
+    if (it != cell_cache_.end() && it->second.cx == cx && it->second.cy == cy) return it->second.ids;
+    CachedCell& cell = cell_cache_[key];
+    cell.cx = cx;
+    cell.cy = cy;
+    const Eigen::Vector2d centre((static_cast<double>(cx) + 0.5) * kCell,
+                                 (static_cast<double>(cy) + 0.5) * kCell);
+    map_.SegmentsNear(centre, gate + kCell * 0.7072, cell.ids);
+    return cell.ids;
+  }
+
+  struct CachedCell {
+    long long cx = 0, cy = 0;
+    std::vector<int> ids;
+  };
   mutable std::vector<int> near_;
+  mutable std::unordered_map<long long, CachedCell> cell_cache_;
 };
 
 Eigen::Matrix3d SqrtInformation(const PoseCovariance& cov) {
