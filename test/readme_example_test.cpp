@@ -1,32 +1,35 @@
 #include <cstdio>
 
 #include <navmap/io/log_reader.hpp>
-#include <navmap/segmentation/segmenter.hpp>
+#include <navmap/map/map_io.hpp>
+#include <navmap/matching/incremental_mapper.hpp>
 
 int main() {
-  // Stream a log (CARMEN or MRPT rawlog, detected from the content) ...
+  // Stream a log (CARMEN or MRPT rawlog, detected from the content).
   auto reader = navmap::io::OpenLog(NAVMAP_DATA_DIR "/sena_telecom_one_loop.rawlog");
 
-  // ... and segment every scan with IEPF (split-and-merge), the default.
-  navmap::SegmenterParams params;
-  params.algorithm = navmap::Algorithm::kIepf;
-  params.iepf.distance.base_m = 0.03;  // T(r) = max(0.03 m + 0.005 r, 3 sigma)
-  navmap::Segmenter segmenter(params);  // throws navmap::InvalidArgument on bad params
+  // Segment every scan (IEPF), correlate it with the map (segment-point, Ceres, odometry
+  // prior) and merge it in. Every parameter has a default; bad ones throw InvalidArgument.
+  navmap::MapperParams params;
+  params.segmenter.algorithm = navmap::Algorithm::kIepf;
+  params.correlator.matcher = navmap::Matcher::kSegmentPoint;
+  navmap::IncrementalMapper mapper(params);
 
   navmap::Scan scan;
-  navmap::SegmentationResult result;  // reused: no allocation per scan
-  long scans = 0, segments = 0;
+  long scans = 0, matched = 0;
   while (reader->Next(scan)) {
-    segmenter.Run(scan, result);
-    for (const navmap::Segment& s : result.segments) {
-      // Sensor frame, metres; line a x + b y + c = 0 with a^2 + b^2 = 1.
-      (void)s.line.SignedDistance(s.midpoint());
-    }
-    segments += static_cast<long>(result.segments.size());
+    const navmap::StepResult step = mapper.Process(scan);
+    // step.T_map_robot: the corrected pose; step.match: status, covariance, inliers.
+    if (step.match.usable()) ++matched;
     ++scans;
   }
-  std::printf("%ld scans, %.1f segments per scan, %ld corrupt records skipped\n", scans,
-              static_cast<double>(segments) / static_cast<double>(scans),
-              reader->diagnostics().corrupt);
-  return scans == 225 && segments > 225 ? 0 : 1;
+
+  // Query the map: segments near a point, ray casts, free / occupied / unknown.
+  const navmap::NavMap& map = mapper.map();
+  const auto hit = map.RayCast({0.0, 0.0}, {1.0, 0.0}, 30.0);
+  std::printf("%ld scans, %ld matched, %zu map segments, first wall ahead at %.2f m, %s\n", scans,
+              matched, map.segments().size(), hit ? hit->range_m : -1.0,
+              map.Classify({0.5, 0.0}) == navmap::Occupancy::kFree ? "free" : "not free");
+  navmap::SaveMap(map, "/tmp/navmap_readme_map.json");
+  return scans == 225 && matched > 200 && hit ? 0 : 1;
 }
