@@ -38,6 +38,20 @@ std::string TempPath(const std::string& name) {
       .string();
 }
 
+/// Removes this process's temporary files when the tests end.
+class TempFiles : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    const std::string prefix = "eval_test_" + std::to_string(getpid()) + "_";
+    std::error_code ec;
+    for (const auto& entry : fs::directory_iterator(testing::TempDir(), ec)) {
+      if (entry.path().filename().string().rfind(prefix, 0) == 0) fs::remove_all(entry.path(), ec);
+    }
+  }
+};
+[[maybe_unused]] ::testing::Environment* const kTempFiles =
+    ::testing::AddGlobalTestEnvironment(new TempFiles);
+
 std::string WriteText(const std::string& name, const std::string& text) {
   const std::string path = TempPath(name);
   std::ofstream(path) << text;
