@@ -91,14 +91,14 @@ int Run(const Options& opt) {
   std::optional<double> last_stamp;
   long index = 0;
   while (reader->Next(scan)) {
+    // A timestamp that does not increase is counted and reported; the scan is still used.
     if (last_stamp && !(scan.stamp_s > *last_stamp)) {
-      ++stats.skipped_time;
+      ++stats.bad_time;
       stats.Note("scan " + std::to_string(index) + ": timestamp " + std::to_string(scan.stamp_s) +
-                 " is not after " + std::to_string(*last_stamp) + ", skipped");
-    } else {
-      ProcessScan(scan, mapper, out, stats);
-      last_stamp = scan.stamp_s;
+                 " is not after " + std::to_string(*last_stamp));
     }
+    ProcessScan(scan, mapper, out, stats);
+    last_stamp = scan.stamp_s;
     ++index;
     progress.Update(reader->progress(), index);
   }

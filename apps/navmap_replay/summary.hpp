@@ -15,14 +15,14 @@ namespace navmap_replay {
 
 struct ReplayStats {
   long scans = 0;
-  long skipped_time = 0;      ///< non-increasing timestamps: skipped
+  long bad_time = 0;          ///< timestamps not after the previous one (still processed)
   long empty_scans = 0;       ///< no valid beam: dead reckoning
   long without_odometry = 0;  ///< scans without odometry (constant velocity)
   std::map<std::string, long> statuses;     ///< match status per scan
   std::map<std::string, long> predictions;  ///< where the prediction came from
   long inserted = 0;
   std::vector<double> total_ms;  ///< segmentation + correlation + map update, per scan
-  std::vector<std::string> messages;  ///< first messages about skipped scans
+  std::vector<std::string> messages;  ///< first messages about odd scans
 
   void Note(const std::string& m) {
     if (messages.size() < 20) messages.push_back(m);
@@ -58,15 +58,18 @@ inline void PrintSummary(FILE* f, const std::string& log, const ReplayStats& s,
                  s.without_odometry);
   }
   if (s.empty_scans > 0) std::fprintf(f, "empty scans (no valid beam): %ld, dead reckoning\n", s.empty_scans);
-  if (s.skipped_time > 0) {
-    std::fprintf(f, "skipped: %ld scans with a timestamp not after the previous one\n", s.skipped_time);
+  if (s.bad_time > 0) {
+    std::fprintf(f,
+                 "timestamps: %ld scans with a timestamp not after the previous one (used all the "
+                 "same; their trajectory stamps repeat or go back)\n",
+                 s.bad_time);
+    for (const auto& m : s.messages) std::fprintf(f, "  %s\n", m.c_str());
   }
   if (r.corrupt > 0 || r.truncated) {
     std::fprintf(f, "skipped: %ld corrupt record(s)%s\n", r.corrupt,
                  r.truncated ? ", the log ends inside a record (truncated)" : "");
     for (const auto& m : r.messages) std::fprintf(f, "  %s\n", m.c_str());
   }
-  for (const auto& m : s.messages) std::fprintf(f, "  %s\n", m.c_str());
   for (const auto& [name, count] : r.ignored) {
     std::fprintf(f, "ignored: %ld %s record(s) (not laser or odometry)\n", count, name.c_str());
   }

@@ -66,7 +66,8 @@ run(2 ${LOG} --matcher icp)
 expect_in("${ERR_TEXT}" "unknown matcher 'icp'")
 
 # 4. Bad input in a CARMEN log: a corrupt line, a duplicate and a backward timestamp, a scan
-#    with no valid beam, an odometry jump, a last line cut short. Counted, reported, the rest plays.
+#    with no valid beam, an odometry jump, a last line cut short. Counted and reported; every
+#    readable scan is still used.
 set(beams "")
 foreach(i RANGE 1 181)
   string(APPEND beams " 3.${i}")
@@ -86,15 +87,16 @@ file(WRITE ${OUT}/bad.log
   "FLASER 181${beams} 0 0 0 50.01 0 0 1.5 host 1.6\n"
   "FLASER 181 3.0 3.0")
 run(0 ${OUT}/bad.log --no-progress --trajectory ${OUT}/bad.tum)
-expect_in("${OUT_TEXT}" "skipped: 2 scans with a timestamp not after the previous one")
+expect_in("${OUT_TEXT}" "timestamps: 2 scans with a timestamp not after the previous one \\(used all the same")
+expect_in("${OUT_TEXT}" "scan 2: timestamp 1.100000 is not after 1.100000")
 expect_in("${OUT_TEXT}" "skipped: 2 corrupt record\\(s\\), the log ends inside a record")
 expect_in("${OUT_TEXT}" "bad.log:3: ")
 expect_in("${OUT_TEXT}" "empty scans \\(no valid beam\\): 1")
 expect_in("${OUT_TEXT}" "prediction odometry-jump: 1")
 file(STRINGS ${OUT}/bad.tum tum)
 list(LENGTH tum n)
-if(NOT n EQUAL 5)
-  message(FATAL_ERROR "bad.tum has ${n} lines, expected 5 (7 scans read, 2 skipped)")
+if(NOT n EQUAL 7)
+  message(FATAL_ERROR "bad.tum has ${n} lines, expected 7 (one per scan read)")
 endif()
 run(4 ${OUT}/bad.log --strict --no-progress)
 expect_in("${ERR_TEXT}" "bad.log:3: ")
