@@ -34,7 +34,8 @@ struct SimRun {
   std::size_t map_bytes = 0;
 };
 
-SimRun Simulate(const MapperParams& params, std::uint64_t seed, int steps = 240) {
+SimRun Simulate(const MapperParams& params, std::uint64_t seed, int steps = 240,
+                bool with_odometry = true) {
   const sim::World world = Hall();
   const sim::Simulator simulator(sim::SickPls());
   std::mt19937_64 rng(seed);
@@ -57,7 +58,7 @@ SimRun Simulate(const MapperParams& params, std::uint64_t seed, int steps = 240)
     }
     sim::SimulatedScan s = simulator.Simulate(world, truth, seed * 1000 + static_cast<std::uint64_t>(k));
     s.scan.stamp_s = 0.1 * k;
-    s.scan.T_odom_robot = odom;
+    if (with_odometry) s.scan.T_odom_robot = odom;
     run.steps.push_back(mapper.Process(s.scan));
     run.truth.push_back(truth);
     run.odometry.push_back(odom);
@@ -101,6 +102,17 @@ TEST(Replay, WorksWithoutOdometry) {
   std::printf("without odometry: mean position error %.3f m\n", est_err);
   EXPECT_LT(est_err, 0.10);
   EXPECT_EQ(run.steps[5].prediction, Prediction::kConstantVelocity);
+}
+
+TEST(Replay, ScansWithoutOdometryUseConstantVelocity) {
+  // The log has no odometry at all: the mapper predicts with constant velocity and still tracks.
+  const SimRun run = Simulate(MapperParams{}, 5, 240, /*with_odometry=*/false);
+  std::vector<Pose2> truth_in_first;
+  for (const Pose2& T : run.truth) truth_in_first.push_back(run.truth.front().Between(T));
+  EXPECT_LT(MeanError(run.estimate, truth_in_first), 0.10);
+  for (std::size_t k = 1; k < run.steps.size(); ++k) {
+    EXPECT_EQ(run.steps[k].prediction, Prediction::kConstantVelocity) << "scan " << k;
+  }
 }
 
 TEST(Replay, MapGrowsWithTheEnvironmentNotTheScans) {
