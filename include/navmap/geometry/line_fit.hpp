@@ -8,10 +8,28 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "navmap/geometry/line.hpp"
 
 namespace navmap {
+
+namespace detail {
+/// 1/n for the counts of most segments, filled at compile time with the division itself
+/// (correctly rounded, as at run time), so a lookup gives the very same value.
+struct InverseCounts {
+  static constexpr long kSize = 2048;
+  double inverse[kSize] = {};
+  constexpr InverseCounts() {
+    for (long n = 1; n < kSize; ++n) inverse[n] = 1.0 / static_cast<double>(n);
+  }
+};
+inline constexpr InverseCounts kInverseCounts{};
+/// 1.0 / n, for n >= 1.
+inline double InverseCount(long n) {
+  return n < InverseCounts::kSize ? kInverseCounts.inverse[n] : 1.0 / static_cast<double>(n);
+}
+}  // namespace detail
 
 /// Covariance of the polar line parameters (alpha, rho), row/column order alpha then rho.
 using LineCovariance = Eigen::Matrix2d;
@@ -24,16 +42,16 @@ class LineMoments {
   static LineMoments Of(const Eigen::Vector2d* points, long n) {
     if (n <= 0) return LineMoments();
     const Eigen::Vector2d o = points[0];
-    double sx = 0.0, sy = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0;
+    // x and y side by side: one vector operation does both (the same sums, in the same order).
+    Eigen::Vector2d s = Eigen::Vector2d::Zero(), ss = Eigen::Vector2d::Zero();
+    double sxy = 0.0;
     for (long i = 0; i < n; ++i) {
-      const double dx = points[i].x() - o.x(), dy = points[i].y() - o.y();
-      sx += dx;
-      sy += dy;
-      sxx += dx * dx;
-      syy += dy * dy;
-      sxy += dx * dy;
+      const Eigen::Vector2d d = points[i] - o;
+      s += d;
+      ss += d.cwiseProduct(d);
+      sxy += d.x() * d.y();
     }
-    return FromShiftedSums(n, o, sx, sy, sxx, syy, sxy);
+    return FromShiftedSums(n, o, s.x(), s.y(), ss.x(), ss.y(), sxy);
   }
 
   /// Moments from raw sums over n points taken relative to an origin o: sum of (p - o), of
@@ -42,7 +60,7 @@ class LineMoments {
                                      double sxx, double syy, double sxy) {
     LineMoments m;
     if (n <= 0) return m;
-    const double inv_n = 1.0 / static_cast<double>(n);
+    const double inv_n = detail::InverseCount(n);
     m.n_ = n;
     m.mean_x_ = o.x() + sx * inv_n;
     m.mean_y_ = o.y() + sy * inv_n;
@@ -56,7 +74,7 @@ class LineMoments {
     ++n_;
     const double dx = p.x() - mean_x_;
     const double dy = p.y() - mean_y_;
-    const double inv_n = 1.0 / static_cast<double>(n_);
+    const double inv_n = detail::InverseCount(n_);
     mean_x_ += dx * inv_n;
     mean_y_ += dy * inv_n;
     sxx_ += dx * (p.x() - mean_x_);
@@ -123,6 +141,33 @@ class LineMoments {
     return d * d / nn;
   }
 
+  /// SquaredDistanceToFit(p) > t * t, with the same answer, but without its division unless
+  /// the two sides are within rounding of each other (then it is taken).
+  [[nodiscard]] bool FartherThan(const Eigen::Vector2d& p, double t) const {
+    // MinorAxis() spelt out, with p's offset along both candidate axes worked out before the
+    // choice between them (the same numbers, sooner: this decides a branch).
+    const double half_diff = 0.5 * (sxx_ - syy_);
+    const double lambda = 0.5 * (sxx_ + syy_) - std::sqrt(half_diff * half_diff + sxy_ * sxy_);
+    const double v1x = sxy_, v1y = lambda - sxx_, v2x = lambda - syy_, v2y = sxy_;
+    const double qx = p.x() - mean_x_, qy = p.y() - mean_y_;
+    const double norm1 = v1x * v1x + v1y * v1y, norm2 = v2x * v2x + v2y * v2y;
+    const double d1 = v1x * qx + v1y * qy, d2 = v2x * qx + v2y * qy;
+    const bool first = norm1 >= norm2;
+    const double norm = first ? norm1 : norm2;
+    const bool axis = norm > 0.0;  // else MinorAxis() is (0, 1)
+    const double d = axis ? (first ? d1 : d2) : 0.0 * qx + 1.0 * qy;
+    const double nn = axis ? norm : 1.0;
+    const double dd = d * d, tt = t * t;
+    // dd / nn > tt for sure when dd > tt nn (1 + 1e-12), and not when dd < tt nn (1 - 1e-12):
+    // the products are off by a few units in the last place at most (no underflow above 1e-300).
+    const double bound = tt * nn;
+    if (bound >= 1e-300 && bound < std::numeric_limits<double>::infinity()) {
+      if (dd > bound * (1.0 + 1e-12)) return true;
+      if (dd < bound * (1.0 - 1e-12)) return false;
+    }
+    return SquaredDistanceToFit(p) > tt;
+  }
+
   /// Sum of squared orthogonal residuals to `line` (exact for the fitted line).
   [[nodiscard]] double SquaredResidualSum(const Line& line) const {
     const double a = line.a(), b = line.b();
@@ -150,12 +195,15 @@ class LineMoments {
   // An (unnormalised) eigenvector of the smallest eigenvalue of [[Sxx, Sxy], [Sxy, Syy]]: of
   // the two candidate forms the longer one is the better conditioned. Zero when the scatter is
   // isotropic (no direction), in which case an arbitrary axis is returned by Fit().
+  // (Scalar selects rather than a reference to one of two vectors keep it all in registers.)
   [[nodiscard]] Eigen::Vector2d MinorAxis() const {
     const double half_diff = 0.5 * (sxx_ - syy_);
     const double lambda = 0.5 * (sxx_ + syy_) - std::sqrt(half_diff * half_diff + sxy_ * sxy_);
-    const Eigen::Vector2d v1(sxy_, lambda - sxx_), v2(lambda - syy_, sxy_);
-    const Eigen::Vector2d& v = v1.squaredNorm() >= v2.squaredNorm() ? v1 : v2;
-    return v.squaredNorm() > 0.0 ? v : Eigen::Vector2d(0.0, 1.0);
+    const double v1x = sxy_, v1y = lambda - sxx_, v2x = lambda - syy_, v2y = sxy_;
+    const double norm1 = v1x * v1x + v1y * v1y, norm2 = v2x * v2x + v2y * v2y;
+    const bool first = norm1 >= norm2;
+    const double vx = first ? v1x : v2x, vy = first ? v1y : v2y;
+    return (first ? norm1 : norm2) > 0.0 ? Eigen::Vector2d(vx, vy) : Eigen::Vector2d(0.0, 1.0);
   }
 
   long n_ = 0;

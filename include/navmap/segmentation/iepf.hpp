@@ -50,6 +50,10 @@ class IepfSegmenter {
     PrepareThresholds(pts);
     FindRuns(pts, runs_);
     for (const BeamRange& run : runs_) {
+      if (run.size() < 3) {  // nothing to split, merge or share: the run is the candidate
+        ranges.push_back(run);
+        continue;
+      }
       leaves_.clear();
       Split(pts, run, leaves_);
       if (params_.merge) Merge(pts, leaves_);
@@ -61,15 +65,7 @@ class IepfSegmenter {
   /// Phase 3 (t_post).
   void Refit(const ScanPoints& pts, const std::vector<BeamRange>& ranges,
              SegmentationResult& out) const {
-    out.segments.clear();
-    out.diagnostics = SegmentationDiagnostics{};
-    out.diagnostics.beams = pts.size();
-    out.diagnostics.invalid_beams = pts.invalid;
-    for (const BeamRange& r : ranges) {
-      if (auto s = RefitSegment(pts, r, params_.post, params_.distance, out.diagnostics)) {
-        out.segments.push_back(*s);
-      }
-    }
+    RefitAll(pts, ranges, params_.post, params_.distance, out);
   }
 
  private:
@@ -78,28 +74,26 @@ class IepfSegmenter {
   }
 
   void PrepareThresholds(const ScanPoints& pts) {
-    inv_split_.resize(pts.range_m.size());
-    merge_.resize(pts.range_m.size());
-    for (std::size_t i = 0; i < pts.range_m.size(); ++i) {
-      inv_split_[i] = 1.0 / params_.distance.At(pts.range_m[i], pts.sigma_m);
-      merge_[i] = params_.merge_distance.At(pts.range_m[i], pts.sigma_m);
+    const std::size_t n = pts.range_m.size();
+    inv_split_.resize(n);
+    merge_.resize(n);
+    const ScanThreshold split = ScanThreshold::For(params_.distance, pts.sigma_m);
+    const ScanThreshold merge = ScanThreshold::For(params_.merge_distance, pts.sigma_m);
+    const double* r = pts.range_m.data();
+    double* inv_split = inv_split_.data();
+    double* merge_m = merge_.data();
+    for (std::size_t i = 0; i < n; ++i) {  // (a loop that vectorises)
+      inv_split[i] = 1.0 / split.At(r[i]);
+      merge_m[i] = merge.At(r[i]);
     }
   }
 
-  void FindRuns(const ScanPoints& pts, std::vector<BeamRange>& runs) const {
+  // Runs: cut at invalid beams and at gaps beyond the breakpoint bound.
+  void FindRuns(const ScanPoints& pts, std::vector<BeamRange>& runs) {
     runs.clear();
     const GapBound gap = GapBound::For(params_.breakpoint, pts.dphi_rad, pts.sigma_m);
-    int first = -1;
-    for (int i = 0; i < pts.size(); ++i) {
-      const bool valid = pts.valid[static_cast<std::size_t>(i)] != 0;
-      const bool breaks = first >= 0 && (!valid || gap.Breaks(pts, i));
-      if (breaks) {
-        runs.push_back({first, i - 1});
-        first = -1;
-      }
-      if (valid && first < 0) first = i;
-    }
-    if (first >= 0) runs.push_back({first, pts.size() - 1});
+    GapLinks(pts, gap, run_finder_.Links(pts.size()));
+    run_finder_.AppendRuns(pts, runs);
   }
 
   // Splits `run` at the point of largest distance / threshold from the chord until all points
@@ -122,24 +116,40 @@ class IepfSegmenter {
   }
 
   // The interior beam with the largest normalised chord distance, or -1 if all are within.
+  // Two interleaved searches (even and odd beams) keep each other's branches and chains out of
+  // the way; the larger ratio wins, the lower beam on a tie: the first maximum, as one finds.
   int FarthestBeyondThreshold(const ScanPoints& pts, BeamRange r) const {
     const Eigen::Vector2d a = P(pts, r.first);
     const Eigen::Vector2d d = P(pts, r.last) - a;
     const double len = d.norm();
     if (len <= 0.0) return -1;
     const double inv_len = 1.0 / len;
-    double worst = 1.0;
-    int k = -1;
-    for (int i = r.first + 1; i < r.last; ++i) {
-      const Eigen::Vector2d& p = P(pts, i);
-      const double cross = d.x() * (p.y() - a.y()) - d.y() * (p.x() - a.x());
-      const double ratio = std::abs(cross) * inv_len * inv_split_[static_cast<std::size_t>(i)];
-      if (ratio > worst) {
-        worst = ratio;
-        k = i;
-      }
+    const Eigen::Vector2d* xy = pts.xy.data();
+    const double* inv_split = inv_split_.data();
+    const auto ratio = [&](int i) {
+      const double cross = d.x() * (xy[i].y() - a.y()) - d.y() * (xy[i].x() - a.x());
+      return std::abs(cross) * inv_len * inv_split[i];
+    };
+    double worst0 = 1.0, worst1 = 1.0;
+    int k0 = -1, k1 = -1;
+    int i = r.first + 1;
+    for (; i + 1 < r.last; i += 2) {
+      const double q0 = ratio(i), q1 = ratio(i + 1);
+      const bool up0 = q0 > worst0, up1 = q1 > worst1;
+      worst0 = up0 ? q0 : worst0;
+      k0 = up0 ? i : k0;
+      worst1 = up1 ? q1 : worst1;
+      k1 = up1 ? i + 1 : k1;
     }
-    return k;
+    if (i < r.last) {
+      const double q0 = ratio(i);
+      const bool up0 = q0 > worst0;
+      worst0 = up0 ? q0 : worst0;
+      k0 = up0 ? i : k0;
+    }
+    if (worst1 > worst0) return k1;
+    if (worst0 > worst1 || k0 < 0 || k1 < 0) return k0;
+    return std::min(k0, k1);
   }
 
   // True if the total-least-squares line of `r` keeps every point within the merge threshold.
@@ -181,18 +191,21 @@ class IepfSegmenter {
       const Line l_right = CoreLine(pts, {k + 1, right.last}, {k + kWindow + 1, right.last});
       const int lo = std::max(left.first + 1, k - kWindow);
       const int hi = std::min(right.last, k + kWindow);
+      // Squared distances of the window's points from both lines, each worked out once.
+      const int j0 = lo - 1;
+      double d2_left[2 * kWindow + 2], d2_right[2 * kWindow + 2];
+      for (int j = j0; j <= hi; ++j) {
+        const double dl = l_left.SignedDistance(P(pts, j)), dr = l_right.SignedDistance(P(pts, j));
+        d2_left[j - j0] = dl * dl;
+        d2_right[j - j0] = dr * dr;
+      }
       int best_split = k + 1;
       double best_cost = 1e300;
       for (int split = lo; split <= hi; ++split) {  // left = [.., split - 1], right = [split, ..]
         double cost = 0.0;
-        for (int j = lo - 1; j <= hi; ++j) {
-          const double d = (j < split ? l_left : l_right).SignedDistance(P(pts, j));
-          cost += d * d;
-        }
-        if (cost < best_cost) {
-          best_cost = cost;
-          best_split = split;
-        }
+        for (int j = j0; j <= hi; ++j) cost += j < split ? d2_left[j - j0] : d2_right[j - j0];
+        best_split = cost < best_cost ? split : best_split;
+        best_cost = cost < best_cost ? cost : best_cost;
       }
       left.last = best_split - 1;
       right.first = best_split;
@@ -211,6 +224,7 @@ class IepfSegmenter {
 
   IepfParams params_;
   ScanPreprocessor pre_;
+  RunFinder run_finder_;
   std::vector<BeamRange> ranges_, runs_, leaves_, stack_;
   std::vector<double> inv_split_, merge_;
 };

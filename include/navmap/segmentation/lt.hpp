@@ -14,9 +14,13 @@ namespace navmap {
 class LtRule {
  public:
   using Params = LtParams;
+  static constexpr bool kStateless = false;  // Accept updates the moments of the run
   explicit LtRule(const LtParams& p) : p_(p) {}
 
-  void Prepare(const ScanPoints& pts) { gap_ = GapBound::For(p_.breakpoint, pts.dphi_rad, pts.sigma_m); }
+  void Prepare(const ScanPoints& pts) {
+    gap_ = GapBound::For(p_.breakpoint, pts.dphi_rad, pts.sigma_m);
+    distance_ = ScanThreshold::For(p_.distance, pts.sigma_m);
+  }
   void Start(const ScanPoints& pts, int i) {
     moments_.Clear();
     moments_.Add(pts.xy[static_cast<std::size_t>(i)]);
@@ -24,9 +28,9 @@ class LtRule {
   bool Accept(const ScanPoints& pts, int i) {
     if (gap_.Breaks(pts, i)) return false;
     const auto k = static_cast<std::size_t>(i);
-    if (moments_.count() >= p_.seed_points) {
-      const double t = p_.distance.At(pts.range_m[k], pts.sigma_m);
-      if (moments_.SquaredDistanceToFit(pts.xy[k]) > t * t) return false;
+    if (moments_.count() >= p_.seed_points &&
+        moments_.FartherThan(pts.xy[k], distance_.At(pts.range_m[k]))) {
+      return false;
     }
     moments_.Add(pts.xy[k]);
     return true;
@@ -37,6 +41,7 @@ class LtRule {
  private:
   LtParams p_;
   GapBound gap_;
+  ScanThreshold distance_;
   LineMoments moments_;
 };
 

@@ -44,6 +44,21 @@ struct RangeThreshold {
   }
 };
 
+/// A RangeThreshold with the noise floor of one scan's sensor worked out once, for the per-beam
+/// loops: At(r) equals RangeThreshold::At(r, sigma) exactly.
+struct ScanThreshold {
+  double base_m = 0.05;
+  double per_range = 0.0;
+  double floor_m = 0.0;  ///< noise_sigmas * sigma
+
+  static ScanThreshold For(const RangeThreshold& t, double sigma_m) {
+    return {t.base_m, t.per_range, t.noise_sigmas * sigma_m};
+  }
+  [[nodiscard]] double At(double range_m) const {
+    return std::max(base_m + per_range * range_m, floor_m);
+  }
+};
+
 /// Borges & Aldon's adaptive breakpoint detector: successive points p_{n-1}, p_n belong to
 /// different segments when |p_n - p_{n-1}| > r_{n-1} sin(dphi) / sin(lambda - dphi) + 3 sigma_r.
 struct BreakpointParams {

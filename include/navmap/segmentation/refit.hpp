@@ -57,17 +57,132 @@ inline LineMoments MomentsOf(const ScanPoints& pts, BeamRange range) {
 inline void Residuals(const ScanPoints& pts, BeamRange range, Segment& s) {
   const Eigen::Vector2d d = s.end - s.start;
   const double len2 = d.squaredNorm();
+  const Eigen::Vector2d start = s.start;
+  const Line line = s.line;
+  const auto inside = [&](const Eigen::Vector2d& p) {
+    const double t = (p - start).dot(d);
+    return t >= 0.0 && t <= len2;
+  };
+  // Inside the ends the distance is the line's (no square root); beyond, the end point's.
+  const auto distance = [&](const Eigen::Vector2d& p) {
+    return inside(p) ? std::abs(line.SignedDistance(p)) : s.DistanceTo(p);
+  };
+  const Eigen::Vector2d* xy = pts.xy.data();
   double sum = 0.0, worst = 0.0;
   for (int i = range.first; i <= range.last; ++i) {
-    const Eigen::Vector2d& p = pts.xy[static_cast<std::size_t>(i)];
-    const double t = (p - s.start).dot(d);
-    // Inside the ends the distance is the line's (no square root); beyond, the end point's.
-    const double dist = t >= 0.0 && t <= len2 ? std::abs(s.line.SignedDistance(p)) : s.DistanceTo(p);
-    sum += dist;
-    worst = std::max(worst, dist);
+    const double di = distance(xy[i]);
+    sum += di;
+    worst = std::max(worst, di);
   }
   s.mean_residual_m = sum / range.size();
   s.max_residual_m = worst;
+}
+
+namespace detail {
+
+/// One candidate on its way through the refit: the stages below are the steps of RefitSegment.
+/// RefitAll runs each stage over a block of candidates before the next one, so that the long
+/// dependency chains of neighbouring fits (square roots, divisions) overlap instead of adding up.
+struct RefitWork {
+  BeamRange range;
+  LineMoments moments;
+  Line line;
+  bool trim_more = true;  ///< the last trimming pass removed a point (or none ran yet)
+};
+
+/// The limits of the mixed-pixel test of one scan.
+struct TrimLimits {
+  double noise_m = 0.0;  ///< post.trim_sigmas * sigma
+  ScanThreshold threshold;
+  static TrimLimits For(const PostParams& post, const RangeThreshold& t, double sigma_m) {
+    return {post.trim_sigmas * sigma_m, ScanThreshold::For(t, sigma_m)};
+  }
+  [[nodiscard]] double At(double range_m) const { return std::max(noise_m, threshold.At(range_m)); }
+};
+
+/// Stage 1: moments and least-squares line of the candidate.
+inline void FitStage(const ScanPoints& pts, RefitWork& w) {
+  w.moments = LineMoments::Of(pts.xy.data() + w.range.first, w.range.size());
+  w.line = w.moments.count() >= 2 ? w.moments.Fit() : Line();
+}
+
+/// Stage 2, one pass of at most two: mixed pixels sit between two surfaces, at the end of the
+/// segment; end points farther off the line than both the noise bound and the segmenter's
+/// threshold are dropped and the line refitted.
+inline void TrimPass(const ScanPoints& pts, const TrimLimits& limits, RefitWork& w,
+                     SegmentationDiagnostics& diag) {
+  BeamRange& r = w.range;
+  if (!w.trim_more || r.size() <= 2) {
+    w.trim_more = false;
+    return;
+  }
+  const Eigen::Vector2d* xy = pts.xy.data();
+  const double* range_m = pts.range_m.data();
+  const bool trim_first = w.line.Distance(xy[r.first]) > limits.At(range_m[r.first]);
+  const bool trim_last = w.line.Distance(xy[r.last]) > limits.At(range_m[r.last]);
+  w.trim_more = trim_first || trim_last;
+  if (!w.trim_more) return;
+  if (trim_first) w.moments.Remove(xy[r.first++]);
+  if (trim_last) w.moments.Remove(xy[r.last--]);
+  diag.points_trimmed += (trim_first ? 1 : 0) + (trim_last ? 1 : 0);
+  w.line = w.moments.Fit();
+}
+
+/// Stage 3: the filters, then the segment with its residuals and covariance.
+inline bool FinishStage(const ScanPoints& pts, const PostParams& post, const RefitWork& w,
+                        SegmentationDiagnostics& diag, Segment& s) {
+  const BeamRange& range = w.range;
+  if (range.size() < post.min_points) {
+    ++diag.dropped_few_points;
+    diag.points_dropped += std::max(0, range.size());
+    return false;
+  }
+  const Eigen::Vector2d* xy = pts.xy.data();
+  s.line = w.line;
+  s.start = w.line.Project(xy[range.first]);
+  s.end = w.line.Project(xy[range.last]);
+  if (s.length() < post.min_length_m) {
+    ++diag.dropped_short;
+    diag.points_dropped += range.size();
+    return false;
+  }
+  s.num_points = range.size();
+  s.first_beam = range.first;
+  s.last_beam = range.last;
+  Residuals(pts, range, s);
+  // Point noise: the sensor's, or the residual scatter if that is larger (model misfit).
+  const double dof = std::max(1, s.num_points - 2);
+  const double sigma2 =
+      std::max(pts.sigma_m * pts.sigma_m, w.moments.SquaredResidualSum(w.line) / dof);
+  s.covariance = w.moments.Covariance(w.line, sigma2);
+  ++diag.segments;
+  diag.points_in_segments += s.num_points;
+  return true;
+}
+
+}  // namespace detail
+
+/// Refits one candidate range of valid beams into `s`, or returns false (counted in `diag`) if
+/// it does not pass the filters. `threshold` is the segmenter's point-to-line threshold, used
+/// as the floor of the mixed-pixel test.
+inline bool RefitSegmentInto(const ScanPoints& pts, BeamRange range, const PostParams& post,
+                             const RangeThreshold& threshold, SegmentationDiagnostics& diag,
+                             Segment& s) {
+  ++diag.candidates;
+  // Trimming only removes points: a candidate already too small is dropped before any fit.
+  if (range.size() < post.min_points) {
+    ++diag.dropped_few_points;
+    diag.points_dropped += std::max(0, range.size());
+    return false;
+  }
+  detail::RefitWork w;
+  w.range = range;
+  detail::FitStage(pts, w);
+  if (post.trim_mixed_pixels) {
+    const auto limits = detail::TrimLimits::For(post, threshold, pts.sigma_m);
+    for (int pass = 0; pass < 2; ++pass) detail::TrimPass(pts, limits, w, diag);
+  }
+  return detail::FinishStage(pts, post, w, diag, s);
 }
 
 /// Refits one candidate range of valid beams into a segment, or returns nothing (counted in
@@ -76,58 +191,53 @@ inline void Residuals(const ScanPoints& pts, BeamRange range, Segment& s) {
 inline std::optional<Segment> RefitSegment(const ScanPoints& pts, BeamRange range,
                                            const PostParams& post, const RangeThreshold& threshold,
                                            SegmentationDiagnostics& diag) {
-  ++diag.candidates;
-  // Trimming only removes points: a candidate already too small is dropped before any fit.
-  if (range.size() < post.min_points) {
-    ++diag.dropped_few_points;
-    diag.points_dropped += std::max(0, range.size());
-    return std::nullopt;
-  }
-  auto at = [&](int i) -> const Eigen::Vector2d& { return pts.xy[static_cast<std::size_t>(i)]; };
-  LineMoments m = MomentsOf(pts, range);
-  Line line = m.count() >= 2 ? m.Fit() : Line();
-  // Mixed pixels sit between two surfaces, at the end of the segment: drop end points that are
-  // farther off the line than both the noise bound and the segmenter's threshold.
-  if (post.trim_mixed_pixels) {
-    for (int pass = 0; pass < 2 && range.size() > 2; ++pass) {
-      const auto limit = [&](int i) {
-        return std::max(post.trim_sigmas * pts.sigma_m,
-                        threshold.At(pts.range_m[static_cast<std::size_t>(i)], pts.sigma_m));
-      };
-      const bool trim_first = line.Distance(at(range.first)) > limit(range.first);
-      const bool trim_last = line.Distance(at(range.last)) > limit(range.last);
-      if (!trim_first && !trim_last) break;
-      if (trim_first) m.Remove(at(range.first++));
-      if (trim_last) m.Remove(at(range.last--));
-      diag.points_trimmed += (trim_first ? 1 : 0) + (trim_last ? 1 : 0);
-      line = m.Fit();
+  Segment s;
+  if (!RefitSegmentInto(pts, range, post, threshold, diag, s)) return std::nullopt;
+  return s;
+}
+
+/// Phase 3 (t_post) of a whole scan: RefitSegment for every candidate, in order, into `out`.
+/// Candidates too small for a fit are counted without a branch each; the others go through
+/// the stages a block at a time (same arithmetic, same results).
+inline void RefitAll(const ScanPoints& pts, const std::vector<BeamRange>& ranges,
+                     const PostParams& post, const RangeThreshold& threshold,
+                     SegmentationResult& out) {
+  out.segments.clear();
+  out.diagnostics = SegmentationDiagnostics{};
+  SegmentationDiagnostics& diag = out.diagnostics;
+  diag.beams = pts.size();
+  diag.invalid_beams = pts.invalid;
+  diag.candidates = static_cast<long>(ranges.size());
+  const auto limits = detail::TrimLimits::For(post, threshold, pts.sigma_m);
+  constexpr int kBlock = 16;
+  detail::RefitWork block[kBlock];
+  std::size_t next = 0;
+  while (next < ranges.size()) {
+    // Gather up to kBlock candidates that can be fitted; count the others.
+    int size = 0;
+    long few = 0, few_points = 0;
+    for (; next < ranges.size() && size < kBlock; ++next) {
+      const BeamRange r = ranges[next];
+      const bool fit = r.size() >= post.min_points;
+      block[size].range = r;
+      block[size].trim_more = true;
+      size += fit ? 1 : 0;
+      few += fit ? 0 : 1;
+      few_points += fit ? 0 : std::max(0, r.size());
+    }
+    diag.dropped_few_points += few;
+    diag.points_dropped += few_points;
+    for (int k = 0; k < size; ++k) detail::FitStage(pts, block[k]);
+    if (post.trim_mixed_pixels) {
+      for (int pass = 0; pass < 2; ++pass) {
+        for (int k = 0; k < size; ++k) detail::TrimPass(pts, limits, block[k], diag);
+      }
+    }
+    Segment s;
+    for (int k = 0; k < size; ++k) {
+      if (detail::FinishStage(pts, post, block[k], diag, s)) out.segments.push_back(s);
     }
   }
-  if (range.size() < post.min_points) {
-    ++diag.dropped_few_points;
-    diag.points_dropped += std::max(0, range.size());
-    return std::nullopt;
-  }
-  Segment s;
-  s.line = line;
-  s.start = line.Project(at(range.first));
-  s.end = line.Project(at(range.last));
-  if (s.length() < post.min_length_m) {
-    ++diag.dropped_short;
-    diag.points_dropped += range.size();
-    return std::nullopt;
-  }
-  s.num_points = range.size();
-  s.first_beam = range.first;
-  s.last_beam = range.last;
-  Residuals(pts, range, s);
-  // Point noise: the sensor's, or the residual scatter if that is larger (model misfit).
-  const double dof = std::max(1, s.num_points - 2);
-  const double sigma2 = std::max(pts.sigma_m * pts.sigma_m, m.SquaredResidualSum(line) / dof);
-  s.covariance = m.Covariance(line, sigma2);
-  ++diag.segments;
-  diag.points_in_segments += s.num_points;
-  return s;
 }
 
 }  // namespace navmap

@@ -1,46 +1,31 @@
 #pragma once
 /// @file
 /// The machinery shared by the successive segmenters (SEF and LT): a rule decides, beam by
-/// beam, whether the next valid beam continues the current run. The same loop serves the batch
+/// beam, whether the next valid beam continues the current run. The same rule serves the batch
 /// API and the successive API (push beams as they arrive; a segment is emitted as soon as it
-/// is closed), so both produce identical segments by construction.
+/// is closed): the batch loops make the rule's calls that Step() makes, in the same order (or,
+/// for a rule that looks at two neighbours only, decide every pair with the same test), and
+/// both refit with the same code, so both produce identical segments.
 
+#include <algorithm>
+#include <cmath>
 #include <optional>
 #include <vector>
 
 #include "navmap/error.hpp"
 #include "navmap/segmentation/refit.hpp"
+#include "navmap/segmentation/runs.hpp"
 #include "navmap/segmentation/scan_points.hpp"
 
 namespace navmap {
 
-/// Precomputed Borges-Aldon bound for one scan: max gap = factor * r + offset.
-struct GapBound {
-  double factor = 0.0;
-  double offset_m = 0.0;
-  bool enabled = false;
-
-  static GapBound For(const BreakpointParams& p, double dphi_rad, double sensor_sigma_m) {
-    GapBound g;
-    g.enabled = p.enabled && dphi_rad > 0.0 && dphi_rad < p.lambda_rad;
-    if (!g.enabled) return g;
-    g.factor = std::sin(dphi_rad) / std::sin(p.lambda_rad - dphi_rad);
-    g.offset_m = 3.0 * (p.sigma_m > 0.0 ? p.sigma_m : sensor_sigma_m);
-    return g;
-  }
-  /// True when successive points i-1 and i are too far apart to share a segment.
-  [[nodiscard]] bool Breaks(const ScanPoints& pts, int i) const {
-    if (!enabled) return false;
-    const auto k = static_cast<std::size_t>(i);
-    const double bound = factor * pts.range_m[k - 1] + offset_m;
-    return (pts.xy[k] - pts.xy[k - 1]).squaredNorm() > bound * bound;
-  }
-};
-
 /// Runs a Rule over the beams. Rule provides: Params; explicit Rule(const Params&);
 /// void Prepare(const ScanPoints&); void Start(const ScanPoints&, int i);
 /// bool Accept(const ScanPoints&, int i) (i-1 is the run's last beam; updates the state);
-/// const PostParams& post(); const RangeThreshold& trim_threshold().
+/// const PostParams& post(); const RangeThreshold& trim_threshold(); and
+/// static constexpr bool kStateless: true when Accept(i) depends on beams i-1 and i alone.
+/// A stateless rule also provides void LinkAll(const ScanPoints&, unsigned char* link), which
+/// sets link[i] = valid[i-1] && valid[i] && Accept(i) for every i in [1, size).
 template <class Rule>
 class SuccessiveSegmenter {
  public:
@@ -65,27 +50,36 @@ class SuccessiveSegmenter {
   }
   /// Phase 1 (t_pre): the Cartesian points.
   const ScanPoints& Preprocess(const Scan& scan) { return pre_.Run(scan); }
-  /// Phase 2 (t_seg): the candidate beam ranges.
+  /// Phase 2 (t_seg): the candidate beam ranges. Each beam gets the decision that Step() gives
+  /// it, so batch and successive runs are identical.
   void FindRanges(const ScanPoints& pts, std::vector<BeamRange>& ranges) {
     ranges.clear();
-    rule_.Prepare(pts);
     open_ = false;
-    for (int i = 0; i < pts.size(); ++i) {
-      if (auto closed = Step(pts, i)) ranges.push_back(*closed);
+    Rule rule = rule_;  // a local copy: its state can stay in registers for the scan
+    rule.Prepare(pts);
+    if constexpr (Rule::kStateless) {
+      // Every link is decided in one pass, then the runs are read off: no branch per beam.
+      rule.LinkAll(pts, runs_.Links(pts.size()));
+      runs_.AppendRuns(pts, ranges);
+    } else {
+      // Start at the first valid beam of a run, Accept the next ones until the rule refuses
+      // or an invalid beam comes. (The rule's work per beam hides the checks here.)
+      const unsigned char* valid = pts.valid.data();
+      const int n = pts.size();
+      int i = 0;
+      while (true) {
+        while (i < n && !valid[i]) ++i;
+        if (i >= n) break;
+        const int first = i;
+        rule.Start(pts, i);
+        for (++i; i < n && valid[i] && rule.Accept(pts, i);) ++i;
+        ranges.push_back({first, i - 1});
+      }
     }
-    if (auto closed = Close(pts.size() - 1)) ranges.push_back(*closed);
   }
   /// Phase 3 (t_post): refit and filter every candidate.
   void Refit(const ScanPoints& pts, const std::vector<BeamRange>& ranges, SegmentationResult& out) const {
-    out.segments.clear();
-    out.diagnostics = SegmentationDiagnostics{};
-    out.diagnostics.beams = pts.size();
-    out.diagnostics.invalid_beams = pts.invalid;
-    for (const BeamRange& r : ranges) {
-      if (auto s = RefitSegment(pts, r, rule_.post(), rule_.trim_threshold(), out.diagnostics)) {
-        out.segments.push_back(*s);
-      }
-    }
+    RefitAll(pts, ranges, rule_.post(), rule_.trim_threshold(), out);
   }
 
   // ---- Successive API -------------------------------------------------------------------
@@ -153,6 +147,7 @@ class SuccessiveSegmenter {
   Rule rule_;
   ScanPreprocessor pre_;
   std::vector<BeamRange> ranges_;
+  RunFinder runs_;  // batch scratch
   bool open_ = false;
   int first_ = 0;
   // Successive state.
