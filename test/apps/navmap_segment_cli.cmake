@@ -1,20 +1,6 @@
 # Runs navmap_segment as a user would and checks exit codes, outputs and messages.
 
-function(run expected_rc)
-  execute_process(COMMAND ${TOOL} ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-  if(NOT rc EQUAL expected_rc)
-    message(FATAL_ERROR "navmap_segment ${ARGN}: exit ${rc}, expected ${expected_rc}\n${out}\n${err}")
-  endif()
-  set(OUT_TEXT "${out}" PARENT_SCOPE)
-  set(ERR_TEXT "${err}" PARENT_SCOPE)
-endfunction()
-
-function(expect_in text pattern)
-  string(REGEX MATCH "${pattern}" found "${text}")
-  if(NOT found)
-    message(FATAL_ERROR "expected /${pattern}/ in:\n${text}")
-  endif()
-endfunction()
+include(${CMAKE_CURRENT_LIST_DIR}/cli_helpers.cmake)
 
 # 1. A full run on the embedded log writes every output.
 file(REMOVE ${OUT}/seg.jsonl ${OUT}/summary.json ${OUT}/seg.svg)
@@ -22,11 +8,8 @@ run(0 ${LOG} --algorithm iepf --output ${OUT}/seg.jsonl --summary-json ${OUT}/su
     --svg ${OUT}/seg.svg --no-progress)
 expect_in("${OUT_TEXT}" "iepf +0\\.030")
 expect_in("${OUT_TEXT}" "225 scans")
+expect_lines(${OUT}/seg.jsonl 225)
 file(STRINGS ${OUT}/seg.jsonl lines)
-list(LENGTH lines n)
-if(NOT n EQUAL 225)
-  message(FATAL_ERROR "seg.jsonl has ${n} lines, expected one per scan (225)")
-endif()
 list(GET lines 0 first)
 expect_in("${first}" "^\\{\"index\": 0, \"stamp\": [0-9.]+, \"segments\": \\[\\{\"start\": \\[")
 file(READ ${OUT}/summary.json summary)
