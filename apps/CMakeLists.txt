@@ -10,4 +10,5 @@ install(TARGETS navmap_replay RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 add_executable(navmap_eval navmap_eval/main.cpp)
 target_link_libraries(navmap_eval PRIVATE navmap::navmap navmap_warnings)
+target_include_directories(navmap_eval PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 install(TARGETS navmap_eval RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

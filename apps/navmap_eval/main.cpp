@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "common/cli.hpp"
 #include "navmap/error.hpp"
 #include "navmap/eval/relations.hpp"
 #include "navmap/eval/trajectory.hpp"
@@ -35,45 +36,30 @@ void Usage(FILE* f) {
                "Exit codes: 0 ok, 1 runtime error, 2 usage, 3 bad input, 4 no relation matched.\n");
 }
 
-[[noreturn]] void UsageError(const std::string& what) {
-  std::fprintf(stderr, "navmap_eval: error: %s\n", what.c_str());
-  Usage(stderr);
-  std::exit(kExitUsage);
-}
-
 Options ParseArgs(int argc, char** argv) {
   Options o;
   std::vector<std::string> positional;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) UsageError(a + " needs a value");
-      return argv[++i];
-    };
-    if (a == "-h" || a == "--help") {
-      Usage(stdout);
-      std::exit(kExitOk);
-    } else if (a == "--json") {
-      o.json = value();
+  navmap_apps::ArgParser args("navmap_eval", Usage, argc, argv);
+  while (args.Next()) {
+    const std::string& a = args.arg();
+    if (a == "--json") {
+      o.json = args.Value();
     } else if (a == "--max-dt") {
-      const std::string text = value();
-      char* end = nullptr;
-      o.params.max_dt_s = std::strtod(text.c_str(), &end);
-      if (end == text.c_str() || *end != '\0') UsageError("--max-dt: not a number: '" + text + "'");
+      o.params.max_dt_s = args.Number();
     } else if (a.size() > 1 && a[0] == '-') {
-      UsageError("unknown option " + a);
+      args.Fail("unknown option " + a);
     } else {
       positional.push_back(a);
     }
   }
   if (positional.size() != 2) {
-    UsageError("expected TRAJ and RELATIONS, got " + std::to_string(positional.size()) +
-               " arguments");
+    args.Fail("expected TRAJ and RELATIONS, got " + std::to_string(positional.size()) +
+              " arguments");
   }
   o.trajectory = positional[0];
   o.relations = positional[1];
   for (const navmap::Violation& v : o.params.Validate()) {
-    UsageError("--max-dt " + v.value + ": " + v.rule);
+    args.Fail("--max-dt " + v.value + ": " + v.rule);
   }
   return o;
 }

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "common/cli.hpp"
 #include "config.hpp"
 #include "navmap/matching/incremental_mapper.hpp"
 
@@ -41,62 +42,48 @@ inline void Usage(FILE* f) {
       "  --strict        stop at the first corrupt record (exit 4)\n");
 }
 
-[[noreturn]] inline void UsageError(const std::string& what) {
-  std::fprintf(stderr, "navmap_replay: error: %s\n", what.c_str());
-  Usage(stderr);
-  std::exit(kExitUsage);
-}
-
 inline Options ParseArgs(int argc, char** argv) {
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) UsageError(a + " needs a value");
-      return argv[++i];
-    };
-    if (a == "-h" || a == "--help") {
-      Usage(stdout);
-      std::exit(kExitOk);
-    } else if (a == "--matcher") {
-      const std::string name = value();
+  navmap_apps::ArgParser args("navmap_replay", Usage, argc, argv);
+  while (args.Next()) {
+    const std::string& a = args.arg();
+    if (a == "--matcher") {
+      const std::string name = args.Value();
       const auto m = navmap::ParseMatcher(name);
-      if (!m) UsageError("--matcher: unknown matcher '" + name + "'");
+      if (!m) args.Fail("--matcher: unknown matcher '" + name + "'");
       o.params.correlator.matcher = *m;
     } else if (a == "--algorithm") {
-      const std::string name = value();
+      const std::string name = args.Value();
       const auto alg = navmap::ParseAlgorithm(name);
-      if (!alg) UsageError("--algorithm: unknown algorithm '" + name + "' (sef, lt or iepf)");
+      if (!alg) args.Fail("--algorithm: unknown algorithm '" + name + "' (sef, lt or iepf)");
       o.params.segmenter.algorithm = *alg;
     } else if (a == "--trajectory") {
-      o.trajectory = value();
+      o.trajectory = args.Value();
     } else if (a == "--map") {
-      o.map_json = value();
+      o.map_json = args.Value();
     } else if (a == "--svg") {
-      o.svg = value();
+      o.svg = args.Value();
     } else if (a == "--report") {
-      o.report = value();
+      o.report = args.Value();
     } else if (a == "--config") {
-      o.config = value();
+      o.config = args.Value();
     } else if (a == "--no-odometry") {
       o.params.use_odometry = false;
     } else if (a == "--strict") {
       o.strict = true;
-    } else if (a == "--progress") {
-      o.progress = 1;
-    } else if (a == "--no-progress") {
-      o.progress = 0;
+    } else if (a == "--progress" || a == "--no-progress") {
+      o.progress = a == "--progress" ? 1 : 0;
     } else if (a == "--print-config") {
       o.print_config = true;
-    } else if (!a.empty() && a[0] == '-') {
-      UsageError("unknown option " + a);
+    } else if (args.IsFlag()) {
+      args.Fail("unknown option " + a);
     } else if (o.log.empty()) {
       o.log = a;
     } else {
-      UsageError("more than one LOG given: " + o.log + ", " + a);
+      args.Fail("more than one LOG given: " + o.log + ", " + a);
     }
   }
-  if (o.log.empty() && !o.print_config) UsageError("no LOG given");
+  if (o.log.empty() && !o.print_config) args.Fail("no LOG given");
   if (o.progress < 0) o.progress = isatty(STDERR_FILENO) ? 1 : 0;
   return o;
 }

@@ -15,6 +15,7 @@
 #include "navmap/error.hpp"
 #include "navmap/io/log_reader.hpp"
 #include "navmap/io/svg.hpp"
+#include "common/cli.hpp"
 #include "navmap/segmentation/segmenter.hpp"
 
 namespace navmap_segment {
@@ -52,21 +53,6 @@ inline void Usage(FILE* f) {
       "  --print-config    print the effective parameters, defaults included, and exit\n");
 }
 
-[[noreturn]] inline void UsageError(const std::string& what) {
-  std::fprintf(stderr, "navmap_segment: error: %s\n", what.c_str());
-  Usage(stderr);
-  std::exit(kExitUsage);
-}
-
-inline double ParseNumber(const std::string& flag, const char* text) {
-  char* end = nullptr;
-  const double v = std::strtod(text, &end);
-  if (end == text || *end != '\0' || !std::isfinite(v)) {
-    UsageError(flag + ": not a number: '" + text + "'");
-  }
-  return v;
-}
-
 inline void SetThresholdSlope(navmap::SegmenterParams& p, double k) {
   switch (p.algorithm) {
     case Algorithm::kSef: p.sef.jump.per_range = k; break;
@@ -78,49 +64,41 @@ inline void SetThresholdSlope(navmap::SegmenterParams& p, double k) {
 inline Options ParseArgs(int argc, char** argv) {
   Options o;
   double threshold = -1.0, slope = -1.0;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> const char* {
-      if (i + 1 >= argc) UsageError(a + " needs a value");
-      return argv[++i];
-    };
-    if (a == "-h" || a == "--help") {
-      Usage(stdout);
-      std::exit(kExitOk);
-    } else if (a == "--algorithm") {
-      const std::string name = value();
+  navmap_apps::ArgParser args("navmap_segment", Usage, argc, argv);
+  while (args.Next()) {
+    const std::string& a = args.arg();
+    if (a == "--algorithm") {
+      const std::string name = args.Value();
       const auto alg = navmap::ParseAlgorithm(name);
-      if (!alg) UsageError("--algorithm: unknown algorithm '" + name + "' (sef, lt or iepf)");
+      if (!alg) args.Fail("--algorithm: unknown algorithm '" + name + "' (sef, lt or iepf)");
       o.params.algorithm = *alg;
     } else if (a == "--threshold-m") {
-      threshold = ParseNumber(a, value());
+      threshold = args.Number();
     } else if (a == "--threshold-per-m") {
-      slope = ParseNumber(a, value());
+      slope = args.Number();
     } else if (a == "--output") {
-      o.output = value();
+      o.output = args.Value();
     } else if (a == "--summary-json") {
-      o.summary_json = value();
+      o.summary_json = args.Value();
     } else if (a == "--svg") {
-      o.svg = value();
+      o.svg = args.Value();
     } else if (a == "--sweep") {
       o.sweep = true;
     } else if (a == "--strict") {
       o.strict = true;
-    } else if (a == "--progress") {
-      o.progress = 1;
-    } else if (a == "--no-progress") {
-      o.progress = 0;
+    } else if (a == "--progress" || a == "--no-progress") {
+      o.progress = a == "--progress" ? 1 : 0;
     } else if (a == "--print-config") {
       o.print_config = true;
-    } else if (!a.empty() && a[0] == '-') {
-      UsageError("unknown option " + a);
+    } else if (args.IsFlag()) {
+      args.Fail("unknown option " + a);
     } else if (o.log.empty()) {
       o.log = a;
     } else {
-      UsageError("more than one LOG given: " + o.log + ", " + a);
+      args.Fail("more than one LOG given: " + o.log + ", " + a);
     }
   }
-  if (o.log.empty() && !o.print_config) UsageError("no LOG given");
+  if (o.log.empty() && !o.print_config) args.Fail("no LOG given");
   if (threshold >= 0.0) o.params.set_main_threshold_m(threshold);
   if (slope >= 0.0) SetThresholdSlope(o.params, slope);
   if (o.progress < 0) o.progress = isatty(STDERR_FILENO) ? 1 : 0;

@@ -1,0 +1,66 @@
+#pragma once
+// Command-line parsing shared by the tools: walks argv, takes flag values, and turns every
+// mistake into `tool: error: <what>`, the usage text on stderr and exit code 2.
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+namespace navmap_apps {
+
+constexpr int kExitUsage = 2;
+
+class ArgParser {
+ public:
+  using UsageFn = void (*)(FILE*);
+
+  ArgParser(const char* tool, UsageFn usage, int argc, char** argv)
+      : tool_(tool), usage_(usage), argc_(argc), argv_(argv) {}
+
+  /// Moves to the next argument; false when there is none. `-h`/`--help` prints the usage and
+  /// exits 0.
+  bool Next() {
+    if (++i_ >= argc_) return false;
+    arg_ = argv_[i_];
+    if (arg_ == "-h" || arg_ == "--help") {
+      usage_(stdout);
+      std::exit(0);
+    }
+    return true;
+  }
+  [[nodiscard]] const std::string& arg() const { return arg_; }
+  [[nodiscard]] bool IsFlag() const { return !arg_.empty() && arg_[0] == '-'; }
+
+  /// The value of the current flag (the next argument).
+  std::string Value() {
+    if (i_ + 1 >= argc_) Fail(arg_ + " needs a value");
+    return argv_[++i_];
+  }
+  /// The value of the current flag as a finite number.
+  double Number() {
+    const std::string flag = arg_, text = Value();
+    char* end = nullptr;
+    const double v = std::strtod(text.c_str(), &end);
+    if (end == text.c_str() || *end != '\0' || !std::isfinite(v)) {
+      Fail(flag + ": not a number: '" + text + "'");
+    }
+    return v;
+  }
+
+  [[noreturn]] void Fail(const std::string& what) const {
+    std::fprintf(stderr, "%s: error: %s\n", tool_, what.c_str());
+    usage_(stderr);
+    std::exit(kExitUsage);
+  }
+
+ private:
+  const char* tool_;
+  UsageFn usage_;
+  int argc_;
+  char** argv_;
+  int i_ = 0;
+  std::string arg_;
+};
+
+}  // namespace navmap_apps
