@@ -21,6 +21,11 @@ find_package(mrpt-obs REQUIRED)
 find_package(mrpt-io REQUIRED)
 find_package(mrpt-serialization REQUIRED)
 find_package(mrpt-poses REQUIRED)
+# Boost.Asio (header-only) for the live tools; the library's CoLa parsers do not need it.
+if(NAVMAP_BUILD_APPS)
+  find_package(Boost 1.74 REQUIRED)
+  find_package(Threads REQUIRED)
+endif()
 
 # Warnings for our own targets only.
 add_library(navmap_warnings INTERFACE)
@@ -37,6 +42,8 @@ add_library(navmap
   src/matching/incremental_mapper.cpp
   src/map/nav_map.cpp
   src/map/map_io.cpp
+  src/live/cola_parser.cpp
+  src/live/cola_encoder.cpp
 )
 add_library(navmap::navmap ALIAS navmap)
 target_compile_features(navmap PUBLIC cxx_std_17)

@@ -1,0 +1,262 @@
+// End to end over real sockets on 127.0.0.1: navmap_scanner_emulator plays the shipped log,
+// navmap_live tracks it, and the trajectory must match navmap_replay --no-odometry's (the live
+// path has no odometry). Faults: a slow sender (a few bytes per write) and a connection reset in
+// the middle of a telegram. Every run is bounded by `timeout`.
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "navmap/eval/trajectory.hpp"
+
+#if defined(NAVMAP_LIVE_BIN)  // the tools are built (NAVMAP_BUILD_APPS)
+namespace {
+
+const std::string kLog = std::string(NAVMAP_DATA_DIR) + "/sena_telecom_one_loop.rawlog";
+
+// A prefix for this process's files: ctest runs the tests in parallel processes.
+std::string Dir() { return ::testing::TempDir() + "navmap_" + std::to_string(getpid()) + "_"; }
+
+int Exit(int status) { return WIFEXITED(status) ? WEXITSTATUS(status) : -1; }
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// A running emulator: its port and the sensor flags it printed for the log.
+struct Emulator {
+  FILE* pipe = nullptr;
+  std::string port, sensor_flags;
+
+  explicit Emulator(const std::string& args, int timeout_s = 120) {
+    const std::string cmd = "timeout " + std::to_string(timeout_s) + " " NAVMAP_EMULATOR_BIN " " +
+                            kLog + " --port 0 " + args;
+    pipe = popen(cmd.c_str(), "r");
+    char line[512];
+    if (pipe == nullptr || std::fgets(line, sizeof line, pipe) == nullptr) return;
+    const std::string listening = line;
+    port = listening.substr(listening.rfind(':') + 1);
+    port.erase(port.find_last_not_of("\r\n") + 1);
+    if (std::fgets(line, sizeof line, pipe) == nullptr) return;
+    const std::string sensor = line;
+    const std::size_t begin = sensor.find("--");
+    const std::size_t end = sensor.find(" (step");
+    if (begin != std::string::npos && end != std::string::npos)
+      sensor_flags = sensor.substr(begin, end - begin);
+  }
+  // Waits for the emulator's end; returns its exit code.
+  int Close() {
+    if (pipe == nullptr) return -1;
+    char line[512];
+    while (std::fgets(line, sizeof line, pipe) != nullptr) {
+    }
+    const int status = pclose(pipe);
+    pipe = nullptr;
+    return Exit(status);
+  }
+  ~Emulator() {
+    if (pipe != nullptr) Close();
+  }
+};
+
+int RunLive(const Emulator& emu, const std::string& args, const std::string& name) {
+  const std::string cmd = "timeout 120 " NAVMAP_LIVE_BIN " --sick tcp://127.0.0.1:" + emu.port +
+                          " " + emu.sensor_flags + " --exit-on-eof --no-status " + args + " > " +
+                          Dir() + name + ".out 2>&1";
+  return Exit(std::system(cmd.c_str()));
+}
+
+const navmap::eval::Trajectory& Replay() {
+  static const navmap::eval::Trajectory trajectory = [] {
+    const std::string tum = Dir() + "live_replay.tum";
+    const std::string cmd = "timeout 120 " NAVMAP_REPLAY_BIN " " + kLog +
+                            " --no-odometry --no-progress --trajectory " + tum +
+                            " > /dev/null 2>&1";
+    EXPECT_EQ(Exit(std::system(cmd.c_str())), 0);
+    return navmap::eval::ReadTum(tum);
+  }();
+  return trajectory;
+}
+
+double MaxDistance(const navmap::eval::Trajectory& a, const navmap::eval::Trajectory& b) {
+  double d = 0.0;
+  for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) {
+    d = std::max(d, (a[i].T_world_robot.translation() - b[i].T_world_robot.translation()).norm());
+  }
+  return d;
+}
+
+void ExpectSameAsReplay(const std::string& emulator_args, const std::string& live_args,
+                        const std::string& name) {
+  Emulator emu(emulator_args);
+  ASSERT_FALSE(emu.port.empty()) << "the emulator did not start";
+  ASSERT_FALSE(emu.sensor_flags.empty());
+  const std::string tum = Dir() + name + ".tum";
+  const std::string map = Dir() + name + ".json";
+  const int code = RunLive(emu, live_args + " --trajectory " + tum + " --map " + map, name);
+  const std::string out = ReadFile(Dir() + name + ".out");
+  ASSERT_EQ(code, 0) << out;
+  EXPECT_EQ(emu.Close(), 0);
+  const navmap::eval::Trajectory live = navmap::eval::ReadTum(tum);
+  const navmap::eval::Trajectory& replay = Replay();
+  ASSERT_EQ(live.size(), replay.size()) << out;
+  EXPECT_LT(MaxDistance(live, replay), 0.02) << out;
+  EXPECT_NE(out.find("0 garbage bytes, 0 bad checksums, 0 truncated"), std::string::npos) << out;
+  std::ifstream json(map);
+  EXPECT_TRUE(json.good()) << "no map written";
+}
+
+TEST(LiveTools, ColaAEqualsReplay) { ExpectSameAsReplay("--fast", "", "live_cola_a"); }
+
+TEST(LiveTools, ColaBEqualsReplay) {
+  ExpectSameAsReplay("--fast --protocol cola-b", "--protocol cola-b", "live_cola_b");
+}
+
+TEST(LiveTools, SlowSenderEqualsReplay) {
+  ExpectSameAsReplay("--fast --chunk-bytes 3", "--stream-segmenter sef", "live_slow");
+}
+
+TEST(LiveTools, ConnectionResetMidTelegramReconnects) {
+  // Paced, so the reset finds the socket buffers (nearly) empty: at most the cut scan and the one
+  // in flight are lost. 100001 bytes is inside the 58th CoLa A telegram of this log.
+  Emulator emu("--rate-hz 250 --drop-after-bytes 100001");
+  ASSERT_FALSE(emu.port.empty());
+  const std::string tum = Dir() + "live_reset.tum";
+  const int code = RunLive(emu, "--max-backoff-s 0.5 --trajectory " + tum, "live_reset");
+  const std::string out = ReadFile(Dir() + "live_reset.out");
+  ASSERT_EQ(code, 0) << out;
+  EXPECT_EQ(emu.Close(), 0);
+  EXPECT_NE(out.find("reconnects 1"), std::string::npos) << out;
+  const navmap::eval::Trajectory live = navmap::eval::ReadTum(tum);
+  EXPECT_GE(live.size() + 2, Replay().size()) << out;
+  EXPECT_LT(live.size(), Replay().size()) << out;
+  // Before the reset the live run is the replay.
+  ASSERT_GT(live.size(), 50u);
+  EXPECT_LT(MaxDistance({live.begin(), live.begin() + 50}, Replay()), 0.02) << out;
+}
+
+// Reads "<label> N" out of navmap_live's summary.
+long Count(const std::string& out, const std::string& label) {
+  const std::size_t at = out.find(" " + label);  // "... 32 garbage bytes"
+  if (at == std::string::npos || at == 0) return -1;
+  std::size_t begin = at;
+  while (begin > 0 && out[begin - 1] >= '0' && out[begin - 1] <= '9') --begin;
+  return begin == at ? -1 : std::stol(out.substr(begin, at - begin));
+}
+
+TEST(LiveTools, FaultyTelegramsAreCountedAndSkipped) {
+  for (const char* protocol : {"cola-a", "cola-b"}) {
+    SCOPED_TRACE(protocol);
+    // Every 20th scan: garbage before it, cut in half, corrupted (in turn): 11 faults, 3 of them
+    // garbage before an intact scan.
+    Emulator emu(std::string("--fast --fault-every 20 --protocol ") + protocol);
+    ASSERT_FALSE(emu.port.empty());
+    const std::string name = std::string("live_faults_") + protocol;
+    const std::string tum = Dir() + name + ".tum";
+    const int code =
+        RunLive(emu, std::string("--protocol ") + protocol + " --trajectory " + tum, name);
+    const std::string out = ReadFile(Dir() + name + ".out");
+    ASSERT_EQ(code, 0) << out;
+    EXPECT_EQ(emu.Close(), 0);
+    EXPECT_GT(Count(out, "garbage bytes"), 0) << out;
+    EXPECT_EQ(Count(out, "scans aborted"),
+              Count(out, "bad checksums") + Count(out, "truncated") + Count(out, "malformed"))
+        << out;
+    const navmap::eval::Trajectory live = navmap::eval::ReadTum(tum);
+    EXPECT_EQ(static_cast<long>(live.size()) + Count(out, "scans aborted"),
+              static_cast<long>(Replay().size()) - (std::string(protocol) == "cola-b" ? 4 : 0))
+        << out;  // CoLa B: each cut frame also takes the next one with it
+    if (std::string(protocol) == "cola-a") {
+      EXPECT_EQ(Count(out, "truncated"), 4) << out;
+      EXPECT_EQ(Count(out, "malformed"), 3) << out;
+      // Losing one scan in 20 does not lose the track: the end point agrees with the replay.
+      EXPECT_LT(
+          (live.back().T_world_robot.translation() - Replay().back().T_world_robot.translation())
+              .norm(),
+          0.05);
+    } else {
+      EXPECT_EQ(Count(out, "bad checksums"), 7) << out;
+    }
+  }
+}
+
+TEST(LiveTools, SigintWritesTheOutputs) {
+  // 225 scans take 4.5 s: the run is interrupted long before. The emulator then waits for the
+  // next client until its own timeout ends it.
+  Emulator emu("--rate-hz 50", 5);
+  ASSERT_FALSE(emu.port.empty());
+  const std::string tum = Dir() + "live_sigint.tum", map = Dir() + "live_sigint.json";
+  std::remove(map.c_str());
+  // SIGINT after 1.5 s; --preserve-status gives navmap_live's own exit code; KILL 30 s later if
+  // it hangs.
+  const std::string cmd = "timeout --preserve-status -s INT -k 30 1.5 " NAVMAP_LIVE_BIN
+                          " --sick tcp://127.0.0.1:" +
+                          emu.port + " " + emu.sensor_flags + " --no-status --trajectory " + tum +
+                          " --map " + map + " > " + Dir() + "live_sigint.out 2>&1";
+  const int code = Exit(std::system(cmd.c_str()));
+  const std::string out = ReadFile(Dir() + "live_sigint.out");
+  EXPECT_EQ(code, 0) << out;
+  const navmap::eval::Trajectory live = navmap::eval::ReadTum(tum);
+  EXPECT_GT(live.size(), 10u) << out;
+  EXPECT_LT(live.size(), 200u) << out;
+  EXPECT_TRUE(std::ifstream(map).good()) << out;
+  EXPECT_LT(MaxDistance(live, Replay()), 0.02) << out;
+}
+
+// A free port on 127.0.0.1 (bound, read, released; the emulator binds it again just after).
+std::string FreePort() {
+  FILE* p = popen(
+      "python3 -c \"import socket; s=socket.socket(); s.bind(('127.0.0.1', 0)); "
+      "print(s.getsockname()[1])\"",
+      "r");
+  char line[64] = {0};
+  if (p == nullptr) return {};
+  if (std::fgets(line, sizeof line, p) == nullptr) line[0] = '\0';
+  pclose(p);
+  std::string port = line;
+  port.erase(port.find_last_not_of("\r\n") + 1);
+  return port;
+}
+
+TEST(LiveTools, WaitsForTheScannerWithBackoff) {
+  const std::string port = FreePort();
+  ASSERT_FALSE(port.empty());
+  const std::string name = "live_late";
+  // navmap_live starts first and retries; the emulator comes up 1 s later on that port.
+  const std::string cmd = "timeout 120 " NAVMAP_LIVE_BIN " --sick tcp://127.0.0.1:" + port +
+                          " --max-range-m 80 --range-noise-m 0.01 --sensor-pose 0.779999971,0,0"
+                          " --max-backoff-s 0.3 --exit-on-eof --status --trajectory " +
+                          Dir() + name + ".tum > " + Dir() + name +
+                          ".out 2>&1 & pid=$!; sleep 1; timeout 120 " NAVMAP_EMULATOR_BIN " " +
+                          kLog + " --fast --port " + port + " > /dev/null 2>&1; wait $pid";
+  EXPECT_EQ(Exit(std::system(cmd.c_str())), 0);
+  const std::string out = ReadFile(Dir() + name + ".out");
+  const std::size_t at = out.find("  reconnects ");  // the summary's
+  ASSERT_NE(at, std::string::npos) << out;
+  EXPECT_GE(std::stol(out.substr(at + 13)), 2) << out;
+  EXPECT_NE(out.find("Connection refused"), std::string::npos) << out;
+  EXPECT_NE(out.find("225 scans"), std::string::npos) << out;  // the status line
+  const navmap::eval::Trajectory live = navmap::eval::ReadTum(Dir() + name + ".tum");
+  EXPECT_EQ(live.size(), Replay().size()) << out;
+  EXPECT_LT(MaxDistance(live, Replay()), 0.02) << out;
+}
+
+TEST(LiveTools, RejectsUnknownFlag) {
+  const std::string cmd = "timeout 20 " NAVMAP_LIVE_BIN " --sick tcp://127.0.0.1:1 --bogus > " +
+                          Dir() + "live_bad.out 2>&1";
+  EXPECT_EQ(Exit(std::system(cmd.c_str())), 2);
+  EXPECT_NE(ReadFile(Dir() + "live_bad.out").find("navmap_live: error: unknown option --bogus"),
+            std::string::npos);
+}
+
+}  // namespace
+#endif  // NAVMAP_LIVE_BIN
