@@ -3,7 +3,10 @@
 // path has no odometry). Faults: a slow sender (a few bytes per write) and a connection reset in
 // the middle of a telegram. Every run is bounded by `timeout`.
 
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -214,16 +217,19 @@ TEST(LiveTools, SigintWritesTheOutputs) {
 
 // A free port on 127.0.0.1 (bound, read, released; the emulator binds it again just after).
 std::string FreePort() {
-  FILE* p = popen(
-      "python3 -c \"import socket; s=socket.socket(); s.bind(('127.0.0.1', 0)); "
-      "print(s.getsockname()[1])\"",
-      "r");
-  char line[64] = {0};
-  if (p == nullptr) return {};
-  if (std::fgets(line, sizeof line, p) == nullptr) line[0] = '\0';
-  pclose(p);
-  std::string port = line;
-  port.erase(port.find_last_not_of("\r\n") + 1);
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) return {};
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  addr.sin_port = 0;
+  socklen_t len = sizeof addr;
+  std::string port;
+  if (bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0 &&
+      getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len) == 0) {
+    port = std::to_string(ntohs(addr.sin_port));
+  }
+  close(fd);
   return port;
 }
 
