@@ -374,7 +374,7 @@ static RoundOutcome Rounds(const Problem& assoc, const CorrelatorParams& params,
     iterations += last.iterations;
     const Pose2 step = before.Between(Pose2(pose[0], pose[1], pose[2]));
     if (round > first_round && gate <= params.final_gate_m * 1.0001 &&
-        step.translation().norm() < 1e-4 && std::abs(step.theta()) < 1e-5) {
+        step.translation().norm() < 5e-4 && std::abs(step.theta()) < 5e-5) {
       break;
     }
   }

@@ -156,7 +156,7 @@ struct MapParams {
   // more than visibility_min_angle_rad) and at least visibility_min_new_fraction of its sample
   // points (4 along every second beam) are not yet free.
   /// [m], >= 0.
-  double visibility_min_distance_m = 0.1;
+  double visibility_min_distance_m = 0.5;
   /// [rad], >= 0.
   double visibility_min_angle_rad = 10.0 * kDeg;
   /// [1], in [0, 1].
