@@ -106,16 +106,10 @@ std::vector<Relation> ReadRelations(const std::string& path) {
   long line = 0;
   while (std::getline(in, text)) {
     ++line;
-    const auto fields = detail::SplitFields(text);
-    if (fields.empty()) continue;
-    if (fields.size() != kCount) {
-      throw ParseError(
-          path, line,
-          "expected 8 fields (t1 t2 x y z roll pitch yaw), found " + std::to_string(fields.size()));
-    }
     double v[kCount];
-    for (std::size_t i = 0; i < kCount; ++i)
-      v[i] = detail::ParseField(fields[i], kFields[i], path, line);
+    if (!detail::ParseFields(text, kFields, kCount, "t1 t2 x y z roll pitch yaw", path, line, v)) {
+      continue;
+    }
     relations.push_back({v[0], v[1], Pose2(v[2], v[3], v[7]), line});
   }
   if (in.bad()) throw ParseError(path, line + 1, "read error");

@@ -73,6 +73,22 @@ inline double ParseField(std::string_view token, const char* field, const std::s
   return value;
 }
 
+/// Parses a line of exactly `count` named numeric fields into `out` (`layout` names them in
+/// the error message). Returns false for a blank or comment line; throws ParseError naming the
+/// line and the field otherwise.
+inline bool ParseFields(std::string_view text, const char* const* names, std::size_t count,
+                        const char* layout, const std::string& file, long line, double* out) {
+  const auto fields = SplitFields(text);
+  if (fields.empty()) return false;
+  if (fields.size() != count) {
+    throw ParseError(file, line,
+                     "expected " + std::to_string(count) + " fields (" + layout + "), found " +
+                         std::to_string(fields.size()));
+  }
+  for (std::size_t i = 0; i < count; ++i) out[i] = ParseField(fields[i], names[i], file, line);
+  return true;
+}
+
 struct FileCloser {
   void operator()(std::FILE* f) const { std::fclose(f); }
 };
@@ -140,16 +156,10 @@ inline bool ParseTumLine(std::string_view text, const std::string& file, long li
                          StampedPose2& pose) {
   static const char* const kFields[] = {"stamp", "x", "y", "z", "qx", "qy", "qz", "qw"};
   constexpr std::size_t kCount = sizeof kFields / sizeof kFields[0];
-  const auto fields = detail::SplitFields(text);
-  if (fields.empty()) return false;
-  if (fields.size() != kCount) {
-    throw ParseError(
-        file, line,
-        "expected 8 fields (stamp x y z qx qy qz qw), found " + std::to_string(fields.size()));
-  }
   double v[kCount];
-  for (std::size_t i = 0; i < kCount; ++i)
-    v[i] = detail::ParseField(fields[i], kFields[i], file, line);
+  if (!detail::ParseFields(text, kFields, kCount, "stamp x y z qx qy qz qw", file, line, v)) {
+    return false;
+  }
   const double qx = v[4], qy = v[5], qz = v[6], qw = v[7];
   const double norm = std::sqrt(qx * qx + qy * qy + qz * qz + qw * qw);
   if (!(norm > 1e-9)) throw ParseError(file, line, "quaternion (qx qy qz qw): zero norm");
