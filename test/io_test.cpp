@@ -3,6 +3,8 @@
 /// (skipped when that folder is absent) and generated logs with every kind of corruption.
 
 #include <gtest/gtest.h>
+
+#include <limits>
 #include <unistd.h>
 
 #include <algorithm>
@@ -274,8 +276,11 @@ TEST(CarmenLogTest, MitCsailReadsAllScansWithNoReturnAsMaxRange) {
       EXPECT_NEAR(scan.angles_rad.back(), kPi / 2, 1e-12);
       EXPECT_TRUE(AnglesIncrease(scan));
       EXPECT_NEAR(scan.sensor.angular_resolution_rad, kPi / 360, 1e-12);
-      EXPECT_DOUBLE_EQ(scan.sensor.max_range_m, 81.9);
-      EXPECT_DOUBLE_EQ(scan.sensor.range_noise_m, 0.01);
+      // FLASER states neither: 81.91 is the top of SICK's reserved band, and the noise is
+      // estimated from the scans (a SICK LMS: about a centimetre).
+      EXPECT_DOUBLE_EQ(scan.sensor.max_range_m, 81.83);
+      EXPECT_GT(scan.sensor.range_noise_m, 0.004);
+      EXPECT_LT(scan.sensor.range_noise_m, 0.02);
       EXPECT_DOUBLE_EQ(scan.ranges_m[0], 1.40);
       ASSERT_TRUE(scan.T_odom_robot.has_value());
       EXPECT_DOUBLE_EQ(scan.T_odom_robot->x(), 576.536523);
@@ -302,6 +307,14 @@ TEST(CarmenLogTest, MitCsailReadsAllScansWithNoReturnAsMaxRange) {
   EXPECT_TRUE(stamps_increase);
   // Every 81.91 in the log (23,711 of them) and nothing else.
   EXPECT_EQ(max_range_beams, 23711);
+  const SensorReport& sensor = reader->sensor_report();
+  ASSERT_TRUE(sensor.no_return_code_m.has_value());
+  EXPECT_DOUBLE_EQ(*sensor.no_return_code_m, 81.83);
+  EXPECT_EQ(sensor.no_return_rule, "SICK reserved band");
+  EXPECT_EQ(sensor.max_range_source, ValueSource::kInferred);
+  EXPECT_EQ(sensor.range_noise_source, ValueSource::kInferred);
+  EXPECT_EQ(sensor.no_return_beams, 23711);
+  EXPECT_EQ(sensor.timestamps, TimestampStatus::kIncreasing);
 }
 
 TEST(CarmenLogTest, LaserazosNaNReadingsAreNotFiniteBeams) {
@@ -548,8 +561,9 @@ TEST_F(IoFileTest, LaserMaxRangeParamsApplyToLaterScans) {
   SCOPED_TRACE(Describe(log.diagnostics));
   ASSERT_EQ(log.scans.size(), 3u);
   using S = BeamStatus;
-  EXPECT_DOUBLE_EQ(log.scans[0].sensor.max_range_m, 81.9);
-  EXPECT_EQ(log.scans[0].status, (std::vector<S>{S::kValid, S::kMaxRange}));
+  // Before any PARAM the log states no limit, and 85 is no code (it does not repeat).
+  EXPECT_EQ(log.scans[0].sensor.max_range_m, std::numeric_limits<double>::infinity());
+  EXPECT_EQ(log.scans[0].status, (std::vector<S>{S::kValid, S::kValid}));
   EXPECT_DOUBLE_EQ(log.scans[1].sensor.max_range_m, 10.0);
   EXPECT_EQ(log.scans[1].status, (std::vector<S>{S::kValid, S::kMaxRange, S::kMaxRange}));
   EXPECT_EQ(log.scans[2].source, "RLASER");

@@ -9,10 +9,13 @@
 #include <fstream>
 #include <functional>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 
+#include "common/sensor_flags.hpp"
 #include "navmap/error.hpp"
+#include "navmap/io/log_reader.hpp"
 #include "navmap/matching/incremental_mapper.hpp"
 
 namespace navmap_apps {
@@ -80,7 +83,34 @@ class ConfigKeys {
     Add("motion.max_jump_m", o.max_jump_m);
     Add("motion.max_jump_rad", o.max_jump_rad);
     Add("motion.constant_velocity_scale", o.constant_velocity_scale);
+    Add("motion.step_jump_factor", o.step_jump_factor);
     Add("use_prior", p.use_prior);
+  }
+
+  /// Also the sensor keys (sensor.max_range_m, ...; "auto" leaves a value to the log and the
+  /// data), as the flags of the same names.
+  void AddSensor(navmap::io::SensorOverrides& o) {
+    AddOptional("sensor.max_range_m", o.max_range_m, 1.0);
+    AddOptional("sensor.min_range_m", o.min_range_m, 1.0);
+    AddOptional("sensor.range_noise_m", o.range_noise_m, 1.0);
+    AddOptional("sensor.fov_deg", o.fov_rad, 1.0 / kDegPerRad);
+    auto& pose = o.T_robot_sensor;
+    setters_["sensor.pose"] = [&pose](const std::string& text) {
+      if (text == "auto") {
+        pose.reset();
+        return true;
+      }
+      navmap::Pose2 p;
+      if (!ParsePoseText(text, p).empty()) return false;
+      pose = p;
+      return true;
+    };
+    getters_["sensor.pose"] = [&pose] {
+      if (!pose) return std::string("auto");
+      char buf[100];
+      std::snprintf(buf, sizeof buf, "%.9g,%.9g,%.9g", pose->x(), pose->y(), pose->theta());
+      return std::string(buf);
+    };
   }
 
   /// Reads FILE; throws navmap::ParseError(file, line, what) on any bad line.
@@ -122,6 +152,27 @@ class ConfigKeys {
     getters_[key] = [&v] {
       char buf[40];
       std::snprintf(buf, sizeof buf, "%.9g", v);
+      return std::string(buf);
+    };
+  }
+  // An optional value in a unit `scale` times the stored one (degrees for radians): "auto" or a
+  // finite number.
+  void AddOptional(const std::string& key, std::optional<double>& v, double scale) {
+    setters_[key] = [&v, scale](const std::string& text) {
+      if (text == "auto") {
+        v.reset();
+        return true;
+      }
+      char* end = nullptr;
+      const double x = std::strtod(text.c_str(), &end);
+      if (end == text.c_str() || *end != '\0' || !std::isfinite(x)) return false;
+      v = x * scale;
+      return true;
+    };
+    getters_[key] = [&v, scale] {
+      if (!v) return std::string("auto");
+      char buf[40];
+      std::snprintf(buf, sizeof buf, "%.9g", *v / scale);
       return std::string(buf);
     };
   }

@@ -2,6 +2,7 @@
 // trajectory (TUM), the map (JSON, SVG) and a per-scan report.
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <memory>
@@ -54,12 +55,28 @@ bool HasValidBeam(const navmap::Scan& scan) {
   return false;
 }
 
+// The trajectory's stamp of a scan: its own when it is finite and after the one before, else
+// 1 us after the one before, so that the TUM output increases strictly (counted).
+double TrajectoryStamp(double stamp_s, ReplayStats& stats) {
+  double out = stamp_s;
+  if (stats.last_stamp_s && !(std::isfinite(stamp_s) && stamp_s > *stats.last_stamp_s)) {
+    out = *stats.last_stamp_s + 1e-6;
+    ++stats.stamps_repaired;
+  } else if (!std::isfinite(stamp_s)) {
+    out = 0.0;
+    ++stats.stamps_repaired;
+  }
+  stats.last_stamp_s = out;
+  return out;
+}
+
 void ProcessScan(const navmap::Scan& scan, navmap::IncrementalMapper& mapper, Outputs& out,
                  ReplayStats& stats) {
   if (!scan.T_odom_robot) ++stats.without_odometry;
   if (!HasValidBeam(scan)) ++stats.empty_scans;
   const navmap::StepResult step = mapper.Process(scan);
-  if (out.tum) out.tum->Write(scan.stamp_s, step.T_map_robot);
+  const double stamp_s = TrajectoryStamp(scan.stamp_s, stats);
+  if (out.tum) out.tum->Write(stamp_s, step.T_map_robot);
   if (out.report.is_open()) WriteReportLine(out.report, stats.scans, scan, step, mapper.map().segments().size());
   out.trajectory.push_back(step.T_map_robot);
   if (scan.T_odom_robot) out.odometry.push_back(*scan.T_odom_robot);
@@ -81,6 +98,7 @@ int Run(const Options& opt) {
   const auto start = std::chrono::steady_clock::now();
   navmap::io::ReaderOptions ro;
   ro.strict = opt.strict;
+  ro.sensor = opt.sensor;
   auto reader = navmap::io::OpenLog(opt.log, ro);
   navmap::IncrementalMapper mapper(opt.params);
   Outputs out;
@@ -88,17 +106,9 @@ int Run(const Options& opt) {
   ReplayStats stats;
   navmap_apps::Progress progress(opt.progress != 0);
   navmap::Scan scan;
-  std::optional<double> last_stamp;
   long index = 0;
   while (reader->Next(scan)) {
-    // A timestamp that does not increase is counted and reported; the scan is still used.
-    if (last_stamp && !(scan.stamp_s > *last_stamp)) {
-      ++stats.bad_time;
-      stats.Note("scan " + std::to_string(index) + ": timestamp " + std::to_string(scan.stamp_s) +
-                 " is not after " + std::to_string(*last_stamp));
-    }
     ProcessScan(scan, mapper, out, stats);
-    last_stamp = scan.stamp_s;
     ++index;
     progress.Update(reader->progress(), index);
   }
@@ -106,7 +116,8 @@ int Run(const Options& opt) {
   if (out.tum) out.tum->Close();
   WriteMapOutputs(opt, mapper, out);
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  PrintSummary(stdout, opt.log, stats, reader->diagnostics(), mapper.map(), wall_s);
+  PrintSummary(stdout, opt.log, stats, reader->diagnostics(), reader->sensor_report(),
+               mapper.map(), wall_s);
   for (const std::string* f : {&opt.trajectory, &opt.map_json, &opt.svg, &opt.report}) {
     if (!f->empty()) std::printf("wrote %s\n", f->c_str());
   }
@@ -120,9 +131,11 @@ int main(int argc, char** argv) {
   using namespace navmap_replay;
   Options opt = ParseArgs(argc, argv);
   navmap_apps::ConfigKeys keys(opt.params);
+  keys.AddSensor(opt.sensor);
   try {
     if (!opt.config.empty()) keys.Load(opt.config);
     ThrowIfInvalid(opt.params.Validate());
+    ThrowIfInvalid(opt.sensor.Validate());
   } catch (const navmap::Error& e) {
     std::fprintf(stderr, "navmap_replay: error: %s\n", e.what());
     return kExitUsage;

@@ -9,6 +9,7 @@
 
 #include "common/cli.hpp"
 #include "common/mapper_config.hpp"
+#include "common/sensor_flags.hpp"
 #include "navmap/matching/incremental_mapper.hpp"
 
 namespace navmap_replay {
@@ -18,6 +19,7 @@ constexpr int kExitOk = 0, kExitRuntime = 1, kExitUsage = 2, kExitInput = 3, kEx
 struct Options {
   std::string log;
   navmap::MapperParams params;
+  navmap::io::SensorOverrides sensor;
   std::string trajectory, map_json, svg, report, config;
   bool strict = false, print_config = false;
   int progress = -1;  // -1: when stderr is a terminal
@@ -29,6 +31,8 @@ inline void Usage(FILE* f) {
       "                     [--algorithm sef|lt|iepf] [--trajectory out.tum] [--map map.json]\n"
       "                     [--svg map.svg] [--report report.csv] [--config file]\n"
       "                     [--no-odometry] [--strict] [--progress|--no-progress] [--print-config]\n"
+      "                     [--max-range-m M] [--min-range-m M] [--range-noise-m S]\n"
+      "                     [--sensor-pose X,Y,YAW] [--fov-deg F]\n"
       "Builds the incremental polygonal navigation map of a CARMEN log (plain or .gz) or an MRPT\n"
       "rawlog: each scan is segmented, correlated with the map (Ceres, odometry prior) and merged.\n"
       "  --matcher       scan-to-map correlation (default segment-point)\n"
@@ -40,6 +44,7 @@ inline void Usage(FILE* f) {
       "  --config        key = value file overriding parameters (see --print-config)\n"
       "  --no-odometry   ignore the log's odometry (constant-velocity prediction)\n"
       "  --strict        stop at the first corrupt record (exit 4)\n");
+  std::fputs(navmap_apps::SensorFlagsUsage(), f);
 }
 
 inline Options ParseArgs(int argc, char** argv) {
@@ -69,6 +74,7 @@ inline Options ParseArgs(int argc, char** argv) {
       o.progress = a == "--progress" ? 1 : 0;
     } else if (a == "--print-config") {
       o.print_config = true;
+    } else if (navmap_apps::TakeSensorFlag(args, o.sensor)) {
     } else {
       args.TakeLog(o.log);
     }

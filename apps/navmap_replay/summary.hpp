@@ -5,9 +5,11 @@
 #include <algorithm>
 #include <cstdio>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "common/sensor_flags.hpp"
 #include "navmap/io/log_reader.hpp"
 #include "navmap/matching/incremental_mapper.hpp"
 
@@ -15,18 +17,14 @@ namespace navmap_replay {
 
 struct ReplayStats {
   long scans = 0;
-  long bad_time = 0;          ///< timestamps not after the previous one (still processed)
+  long stamps_repaired = 0;   ///< trajectory stamps set 1 us after the one before
+  std::optional<double> last_stamp_s;  ///< the last trajectory stamp
   long empty_scans = 0;       ///< no valid beam: dead reckoning
   long without_odometry = 0;  ///< scans without odometry (constant velocity)
   std::map<std::string, long> statuses;     ///< match status per scan
   std::map<std::string, long> predictions;  ///< where the prediction came from
   long inserted = 0;
   std::vector<double> total_ms;  ///< segmentation + correlation + map update, per scan
-  std::vector<std::string> messages;  ///< first messages about odd scans
-
-  void Note(const std::string& m) {
-    if (messages.size() < 20) messages.push_back(m);
-  }
 
   void Add(const navmap::StepResult& s) {
     ++scans;
@@ -46,10 +44,12 @@ struct ReplayStats {
 };
 
 inline void PrintSummary(FILE* f, const std::string& log, const ReplayStats& s,
-                         const navmap::io::ReadDiagnostics& r, const navmap::NavMap& map,
+                         const navmap::io::ReadDiagnostics& r,
+                         const navmap::io::SensorReport& sensor, const navmap::NavMap& map,
                          double wall_s) {
   std::fprintf(f, "log: %s: %ld records, %ld scans read, %ld odometry records\n", log.c_str(),
                r.records, r.scans, r.odometry);
+  navmap_apps::PrintSensorReport(f, sensor);
   std::fprintf(f, "scans: %ld processed, %ld inserted into the map\n", s.scans, s.inserted);
   for (const auto& [k, n] : s.statuses) std::fprintf(f, "  match %s: %ld\n", k.c_str(), n);
   for (const auto& [k, n] : s.predictions) std::fprintf(f, "  prediction %s: %ld\n", k.c_str(), n);
@@ -58,12 +58,12 @@ inline void PrintSummary(FILE* f, const std::string& log, const ReplayStats& s,
                  s.without_odometry);
   }
   if (s.empty_scans > 0) std::fprintf(f, "empty scans (no valid beam): %ld, dead reckoning\n", s.empty_scans);
-  if (s.bad_time > 0) {
+  if (s.stamps_repaired > 0) {
     std::fprintf(f,
-                 "timestamps: %ld scans with a timestamp not after the previous one (used all the "
-                 "same; their trajectory stamps repeat or go back)\n",
-                 s.bad_time);
-    for (const auto& m : s.messages) std::fprintf(f, "  %s\n", m.c_str());
+                 "trajectory stamps: %ld of %ld scans had a stamp not after the one before (or not "
+                 "finite): written 1 us after it, so that the stamps increase; odometry steps "
+                 "without a usable time are judged by their length, not by a speed\n",
+                 s.stamps_repaired, s.scans);
   }
   if (r.corrupt > 0 || r.truncated) {
     std::fprintf(f, "skipped: %ld corrupt record(s)%s\n", r.corrupt,

@@ -3,8 +3,8 @@
 ///
 /// Messages read: FLASER and RLASER (`n r_1..r_n x y theta odom_x odom_y odom_theta
 /// ipc_timestamp hostname logger_timestamp`), ROBOTLASER1 (its own start angle, resolution and
-/// maximum range) and ODOM. PARAM `robot_front_laser_max` / `robot_rear_laser_max` set the
-/// maximum range of later FLASER / RLASER scans. Comments and every other message are counted
+/// maximum range) and ODOM. PARAM `robot_front_laser_max` / `robot_rear_laser_max` state the
+/// maximum range of later FLASER / RLASER scans (OpenCarmenLog checks it against the data). Comments and every other message are counted
 /// in ReadDiagnostics::ignored. Numbers are parsed with std::from_chars on the line buffer.
 
 #include <algorithm>
@@ -17,6 +17,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -29,9 +30,10 @@ namespace navmap::io {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-/// SICK LMS limit in the Freiburg / mit-csail logs, which write 81.91 for "no return".
-constexpr double kDefaultMaxRangeM = 81.9;
-constexpr double kDefaultRangeNoiseM = 0.01;  // SICK LMS 2xx, the scanner of these logs
+/// What a FLASER line does not state: no range limit (a PARAM may give one), no noise figure.
+/// OpenCarmenLog's sensor-model resolution infers both from the data.
+constexpr double kNotStatedMaxRangeM = std::numeric_limits<double>::infinity();
+constexpr double kNotStatedRangeNoiseM = 0.0;
 constexpr unsigned kChunkBytes = 1u << 16;
 /// Distinct message names kept in ReadDiagnostics::ignored; any further ones count as "(other)".
 constexpr std::size_t kMaxIgnoredNames = 64;
@@ -247,8 +249,8 @@ class CarmenReader final : public LogReader {
   long line_number_ = 0;
   bool finished_ = false;
   bool last_line_truncated_ = false;
-  double front_max_range_m_ = kDefaultMaxRangeM;
-  double rear_max_range_m_ = kDefaultMaxRangeM;
+  double front_max_range_m_ = kNotStatedMaxRangeM;
+  double rear_max_range_m_ = kNotStatedMaxRangeM;
   std::optional<Pose2> latest_odom_;  ///< the last ODOM pose, for scans without odometry
 };
 
@@ -321,7 +323,7 @@ bool CarmenReader::ParseFlaser(Scan& scan) {
   SensorModel sensor;
   sensor.max_range_m = name == "RLASER" ? rear_max_range_m_ : front_max_range_m_;
   sensor.min_range_m = 0.0;
-  sensor.range_noise_m = kDefaultRangeNoiseM;
+  sensor.range_noise_m = kNotStatedRangeNoiseM;
   const double increment = count > 1 ? kPi / static_cast<double>(count - 1) : kPi;  // 0: empty
   sensor.angular_resolution_rad = increment;
   FillUniformScan(-kPi / 2.0, increment, sensor, ranges_, scan);
@@ -389,7 +391,7 @@ bool CarmenReader::BuildRobotLaser1(const double* head, const double* tail, Scan
   sensor.angular_resolution_rad = increment;
   sensor.min_range_m = 0.0;
   sensor.max_range_m = std::isfinite(head[4]) && head[4] > 0.0 ? head[4] : front_max_range_m_;
-  sensor.range_noise_m = std::isfinite(head[5]) && head[5] > 0.0 ? head[5] : kDefaultRangeNoiseM;
+  sensor.range_noise_m = std::isfinite(head[5]) && head[5] > 0.0 ? head[5] : kNotStatedRangeNoiseM;
   FillUniformScan(head[1], increment, sensor, ranges_, scan);
   const bool laser_ok = AllFinite(tail, 3);
   const bool robot_ok = AllFinite(tail + 3, 3);
@@ -483,7 +485,7 @@ void CarmenReader::Finish() {
 
 }  // namespace
 
-std::unique_ptr<LogReader> OpenCarmenLog(const std::string& path, const ReaderOptions& options) {
+std::unique_ptr<LogReader> OpenRawCarmenLog(const std::string& path, const ReaderOptions& options) {
   if (options.max_kept_messages < 0) {
     ThrowIfInvalid({{"ReaderOptions.max_kept_messages", std::to_string(options.max_kept_messages),
                      "must be >= 0"}});

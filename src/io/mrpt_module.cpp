@@ -52,7 +52,7 @@ OpenFn LoadModule() {
 
 }  // namespace
 
-std::unique_ptr<LogReader> OpenMrptRawlog(const std::string& path, const ReaderOptions& options) {
+std::unique_ptr<LogReader> OpenRawMrptRawlog(const std::string& path, const ReaderOptions& options) {
   if (options.max_kept_messages < 0) {
     ThrowIfInvalid({{"ReaderOptions.max_kept_messages", std::to_string(options.max_kept_messages),
                      "must be >= 0"}});

@@ -39,8 +39,8 @@ namespace navmap::io {
 namespace {
 
 constexpr double kTwoPi = 2.0 * 3.14159265358979323846;
-/// Range noise used when an observation stores stdError = 0.
-constexpr double kDefaultRangeNoiseM = 0.01;
+/// An observation that stores stdError = 0 does not state its noise (OpenMrptRawlog infers it).
+constexpr double kNotStatedRangeNoiseM = 0.0;
 /// Distinct class names kept in ReadDiagnostics::ignored; any further ones count as "(other)".
 constexpr std::size_t kMaxIgnoredNames = 64;
 
@@ -110,7 +110,7 @@ std::string ConvertScan(const mrpt::obs::CObservation2DRangeScan& obs, Scan& sca
   sensor.min_range_m = 0.0;
   sensor.max_range_m = max_range;
   sensor.range_noise_m =
-      std::isfinite(obs.stdError) && obs.stdError > 0.0f ? obs.stdError : kDefaultRangeNoiseM;
+      std::isfinite(obs.stdError) && obs.stdError > 0.0f ? obs.stdError : kNotStatedRangeNoiseM;
   scan.ranges_m.resize(n);
   scan.angles_rad.resize(n);
   scan.status.resize(n);
@@ -329,7 +329,7 @@ extern "C" __attribute__((visibility("default"))) void navmap_mrpt_open_rawlog(
   *out = std::make_unique<MrptReader>(*path, *options);
 }
 #else
-std::unique_ptr<LogReader> OpenMrptRawlog(const std::string& path, const ReaderOptions& options) {
+std::unique_ptr<LogReader> OpenRawMrptRawlog(const std::string& path, const ReaderOptions& options) {
   if (options.max_kept_messages < 0) {
     ThrowIfInvalid({{"ReaderOptions.max_kept_messages", std::to_string(options.max_kept_messages),
                      "must be >= 0"}});

@@ -1,6 +1,7 @@
 #include "navmap/matching/incremental_mapper.hpp"
 
 #include <chrono>
+#include <cmath>
 
 namespace navmap {
 
@@ -15,6 +16,7 @@ const char* ToString(Prediction p) {
   switch (p) {
     case Prediction::kFirstScan: return "first-scan";
     case Prediction::kOdometry: return "odometry";
+    case Prediction::kOdometryStep: return "odometry-step";
     case Prediction::kConstantVelocity: return "constant-velocity";
     case Prediction::kOdometryJump: return "odometry-jump";
   }
@@ -62,9 +64,11 @@ IncrementalMapper::Predicted IncrementalMapper::Predict(const Scan& scan) const 
   const MotionModelParams& m = params_.motion;
   if (params_.use_odometry && scan.T_odom_robot && T_odom_robot_prev_) {
     const Pose2 u = T_odom_robot_prev_->Between(*scan.T_odom_robot);
-    if (!m.IsJump(u, scan.stamp_s - stamp_prev_s_)) {
+    const double dt_s = scan.stamp_s - stamp_prev_s_;
+    const bool timed = std::isfinite(dt_s) && dt_s > 0.0;
+    if (timed ? !m.IsJump(u, dt_s) : !recent_steps_.IsJump(u, m)) {
       return {T_map_robot_ * u, RotateCovariance(T_map_robot_, m.IncrementCovariance(u)),
-              Prediction::kOdometry};
+              timed ? Prediction::kOdometry : Prediction::kOdometryStep};
     }
     Predicted p = ConstantVelocity();
     p.kind = Prediction::kOdometryJump;
@@ -106,7 +110,10 @@ StepResult IncrementalMapper::Step(const Scan& scan, double t_segment_ms) {
     Predicted pred = Predict(scan);
     step.prediction = pred.kind;
     step.match = MatchFrom(scan, pred);
-    if (pred.kind == Prediction::kOdometry &&
+    const bool from_odometry =
+        pred.kind == Prediction::kOdometry || pred.kind == Prediction::kOdometryStep;
+    if (from_odometry) recent_steps_.Add(T_odom_robot_prev_->Between(*scan.T_odom_robot));
+    if (from_odometry &&
         step.match.inlier_fraction() < params_.retry_below_fraction) {
       // A weak match from the odometry: an odometry spike puts the start outside the gates.
       const Predicted cv = ConstantVelocity();

@@ -8,9 +8,11 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "navmap/error.hpp"
 #include "navmap/scan/scan.hpp"
 
 namespace navmap::io {
@@ -20,11 +22,88 @@ enum class LogFormat { kCarmen, kMrptRawlog };
 /// "carmen" or "mrpt-rawlog".
 const char* ToString(LogFormat format);
 
+/// Sensor-model values the user gives (flags, config keys): each one wins over what the log
+/// states and what the data shows. An empty field leaves the value to the log and the data.
+struct SensorOverrides {
+  std::optional<double> max_range_m;    ///< readings at or above are "no return", > min
+  std::optional<double> min_range_m;    ///< readings below are invalid, >= 0
+  std::optional<double> range_noise_m;  ///< 1-sigma range noise, > 0
+  std::optional<double> fov_rad;        ///< field of view of FLASER/RLASER scans, (0, 2 pi]
+  std::optional<Pose2> T_robot_sensor;  ///< mounting of the sensor on the robot
+
+  /// Every broken rule ("SensorOverrides.<field>").
+  [[nodiscard]] std::vector<Violation> Validate() const;
+};
+
 struct ReaderOptions {
   /// Throw ParseError at the first corrupt record instead of counting and skipping it.
   bool strict = false;
   /// How many error messages the diagnostics keep (all are counted).
   int max_kept_messages = 20;
+  /// What the user says of the sensor (see SensorReport for what is used).
+  SensorOverrides sensor;
+  /// Scans read ahead before the first one is returned, to infer the sensor model from the
+  /// data (no-return codes, range noise), >= 1. The model keeps being refined after them.
+  int infer_scans = 100;
+};
+
+/// Where a value of the sensor model came from.
+enum class ValueSource {
+  kDefault,   ///< nothing said it: navmap's default
+  kLog,       ///< stated by the log (PARAM, ROBOTLASER1 fields, the rawlog's observation)
+  kInferred,  ///< inferred from the data
+  kFlag,      ///< given by the user (SensorOverrides)
+};
+/// "default", "log", "inferred" or "flag".
+const char* ToString(ValueSource source);
+
+/// What the log's timestamps look like.
+enum class TimestampStatus {
+  kIncreasing,  ///< every stamp after the one before
+  kZero,        ///< all zero
+  kConstant,    ///< all the same non-zero value (e.g. rounded to a few digits)
+  kRepeated,    ///< some repeat, none goes back
+  kGoingBack,   ///< some go back
+  kNotFinite,   ///< some are NaN or infinite
+};
+/// "increasing", "zero", "constant", "repeated", "going back" or "not finite".
+const char* ToString(TimestampStatus status);
+
+/// The sensor model a reader used, and where each value came from. Readings at or above
+/// max_range_m (and every reading of a detected no-return code) are "no return"
+/// (BeamStatus::kMaxRange): never points, never segments, but they still clear free space.
+struct SensorReport {
+  double max_range_m = 0.0;  ///< +infinity: no limit
+  ValueSource max_range_source = ValueSource::kDefault;
+  double min_range_m = 0.0;
+  ValueSource min_range_source = ValueSource::kDefault;
+  double range_noise_m = 0.0;  ///< the latest value used (an estimate is refined scan by scan)
+  ValueSource range_noise_source = ValueSource::kDefault;
+  long range_noise_scans = 0;  ///< scans the estimate rests on (kInferred)
+  double fov_rad = 0.0;        ///< field of view of the latest scan
+  ValueSource fov_source = ValueSource::kDefault;
+  Pose2 T_robot_sensor;        ///< of the latest scan
+  ValueSource sensor_pose_source = ValueSource::kDefault;
+
+  /// The reading the log writes for "no return", if one was found in the data.
+  std::optional<double> no_return_code_m;
+  /// How it was found: "repeated maximum" (a value that repeats exactly at the top of the
+  /// log's range, far more often than any value just below it) or "SICK reserved band"
+  /// (81.83-81.91 m: SICK's cm mode reserves 8183-8191 for error codes, likewise in mm).
+  std::string no_return_rule;
+  long no_return_code_from_scan = 0;  ///< the index of the first scan the code applied to
+  long no_return_beams = 0;           ///< beams classified "no return" (codes and beyond max)
+  /// The limit a log states (PARAM robot_front_laser_max, ...) when the data contradicts it:
+  /// then it is not applied. `notes` says why.
+  std::optional<double> contradicted_max_range_m;
+
+  TimestampStatus timestamps = TimestampStatus::kIncreasing;
+  long stamps_zero = 0;        ///< stamps equal to 0
+  long stamps_repeated = 0;    ///< stamps equal to the one before
+  long stamps_back = 0;        ///< stamps before the one before
+  long stamps_not_finite = 0;  ///< NaN or infinite stamps
+
+  std::vector<std::string> notes;  ///< what was inferred or refused, in words
 };
 
 /// What a reader met on its way through the log.
@@ -50,15 +129,29 @@ class LogReader {
   [[nodiscard]] virtual const std::string& path() const = 0;
   /// Fraction of the file consumed so far, in [0, 1], or a negative value if unknown.
   [[nodiscard]] virtual double progress() const { return -1.0; }
+  /// The sensor model used so far and where each value came from (OpenLog's readers).
+  [[nodiscard]] virtual const SensorReport& sensor_report() const;
 };
 
 /// Detects the format from the content (gzip or not): CARMEN logs are text, rawlogs binary.
 /// Throws ParseError if the file cannot be opened or is empty.
 LogFormat DetectFormat(const std::string& path);
 
-/// Opens a log of the detected format. Throws ParseError if it cannot be opened.
+/// Opens a log of the detected format. Throws ParseError if it cannot be opened, and
+/// InvalidArgument for bad options. The scans come with the sensor model resolved: the user's
+/// overrides first, then what the log states unless the data contradicts it, then what the data
+/// shows (no-return codes, range noise), then defaults; sensor_report() tells which.
 std::unique_ptr<LogReader> OpenLog(const std::string& path, const ReaderOptions& options = {});
+/// The same for a known format.
 std::unique_ptr<LogReader> OpenCarmenLog(const std::string& path, const ReaderOptions& options = {});
 std::unique_ptr<LogReader> OpenMrptRawlog(const std::string& path, const ReaderOptions& options = {});
+
+/// A reader of scans as the log states them: no sensor-model resolution. A value the log does
+/// not state is left "not stated": max_range_m = +infinity, range_noise_m = 0.
+std::unique_ptr<LogReader> OpenRawCarmenLog(const std::string& path, const ReaderOptions& options = {});
+std::unique_ptr<LogReader> OpenRawMrptRawlog(const std::string& path, const ReaderOptions& options = {});
+/// Wraps a raw reader with the sensor-model resolution of OpenLog.
+std::unique_ptr<LogReader> ResolveSensorModel(std::unique_ptr<LogReader> raw,
+                                              const ReaderOptions& options = {});
 
 }  // namespace navmap::io

@@ -32,7 +32,11 @@ struct MapperParams {
 };
 
 /// Where the prediction came from.
-enum class Prediction { kFirstScan, kOdometry, kConstantVelocity, kOdometryJump };
+/// kOdometry: the odometry step, judged against the time since the last scan; kOdometryStep:
+/// the same without a usable time (stamps zero, repeated or going back), judged against the
+/// log's recent steps; kOdometryJump: a step the robot cannot have made (constant velocity
+/// instead).
+enum class Prediction { kFirstScan, kOdometry, kOdometryStep, kConstantVelocity, kOdometryJump };
 const char* ToString(Prediction p);
 
 struct StepResult {
@@ -84,6 +88,7 @@ class IncrementalMapper {
   Pose2 velocity_;                         ///< last increment, for constant velocity
   std::optional<Pose2> T_odom_robot_prev_; ///< odometry of the last scan
   double stamp_prev_s_ = 0.0;              ///< stamp of the last scan
+  RecentSteps recent_steps_;               ///< odometry steps, for logs without usable time
 };
 
 }  // namespace navmap

@@ -4,7 +4,10 @@
 /// covariance, or a constant-velocity guess when there is no odometry.
 
 #include <Eigen/Core>
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstddef>
 #include <vector>
 
 #include "navmap/error.hpp"
@@ -24,6 +27,10 @@ struct MotionModelParams {
   double max_jump_m = 0.5;              ///< plus this much translation at any rate [m], > 0
   double max_jump_rad = 0.3;            ///< plus this much heading at any rate [rad], > 0
   double constant_velocity_scale = 4.0; ///< sigma inflation without odometry [1], >= 1
+  /// Without a usable time step (stamps zero, repeated or going back), a step is a jump when
+  /// it exceeds max_jump_m / max_jump_rad plus this many times the 90th percentile of the
+  /// log's recent steps [1], > 0.
+  double step_jump_factor = 3.0;
 
   [[nodiscard]] std::vector<Violation> Validate() const {
     std::vector<Violation> out;
@@ -41,6 +48,7 @@ struct MotionModelParams {
     check(max_jump_rad > 0, "max_jump_rad", max_jump_rad, "must be > 0");
     check(constant_velocity_scale >= 1, "constant_velocity_scale", constant_velocity_scale,
           "must be >= 1");
+    check(step_jump_factor > 0, "step_jump_factor", step_jump_factor, "must be > 0");
     return out;
   }
 
@@ -58,6 +66,41 @@ struct MotionModelParams {
     return u.translation().norm() > max_jump_m + max_speed_mps * dt ||
            std::abs(u.theta()) > max_jump_rad + max_turn_rate_radps * dt;
   }
+};
+
+/// The recent odometry steps of a log (distance and turn per scan). When the stamps say nothing
+/// of the time between two scans, a step is judged against these instead of against a rate.
+class RecentSteps {
+ public:
+  static constexpr std::size_t kWindow = 64;  ///< steps kept
+  static constexpr std::size_t kMinSteps = 8; ///< steps needed before any is judged
+
+  void Add(const Pose2& u) {
+    distance_m_[next_] = u.translation().norm();
+    turn_rad_[next_] = std::abs(u.theta());
+    next_ = (next_ + 1) % kWindow;
+    size_ = std::min(size_ + 1, kWindow);
+  }
+  [[nodiscard]] std::size_t size() const { return size_; }
+
+  /// A step beyond max_jump plus step_jump_factor times the 90th percentile of the recent
+  /// steps, in distance or in turn. False until kMinSteps steps were seen.
+  [[nodiscard]] bool IsJump(const Pose2& u, const MotionModelParams& m) const {
+    if (size_ < kMinSteps) return false;
+    return u.translation().norm() > m.max_jump_m + m.step_jump_factor * Quantile90(distance_m_) ||
+           std::abs(u.theta()) > m.max_jump_rad + m.step_jump_factor * Quantile90(turn_rad_);
+  }
+
+ private:
+  [[nodiscard]] double Quantile90(const std::array<double, kWindow>& values) const {
+    std::array<double, kWindow> v = values;
+    const auto k = static_cast<std::ptrdiff_t>((size_ * 9) / 10);
+    std::nth_element(v.begin(), v.begin() + k, v.begin() + static_cast<std::ptrdiff_t>(size_));
+    return v[static_cast<std::size_t>(k)];
+  }
+
+  std::array<double, kWindow> distance_m_{}, turn_rad_{};
+  std::size_t next_ = 0, size_ = 0;
 };
 
 /// Covariance of T_w_a * u in the w frame, for a fixed T_w_a and an uncertain increment u:

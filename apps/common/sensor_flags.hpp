@@ -1,0 +1,146 @@
+#pragma once
+// The sensor-model flags shared by the tools (--max-range-m, --min-range-m, --range-noise-m,
+// --sensor-pose, --fov-deg), and the summary of the sensor model a reader used: each value and
+// where it came from (the log, the data, a flag or the default).
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "common/cli.hpp"
+#include "navmap/io/log_reader.hpp"
+
+namespace navmap_apps {
+
+constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
+
+/// Parses "X,Y,YAW" (metres, metres, radians); returns "" or what is wrong.
+inline std::string ParsePoseText(const std::string& text, navmap::Pose2& pose) {
+  double v[3];
+  std::size_t begin = 0;
+  for (int k = 0; k < 3; ++k) {
+    const std::size_t comma = text.find(',', begin);
+    if ((k < 2) == (comma == std::string::npos)) return "expected X,Y,YAW, got '" + text + "'";
+    const std::string part =
+        text.substr(begin, comma == std::string::npos ? std::string::npos : comma - begin);
+    char* end = nullptr;
+    v[k] = std::strtod(part.c_str(), &end);
+    if (part.empty() || *end != '\0' || !std::isfinite(v[k])) return "not a number: '" + part + "'";
+    begin = comma + 1;
+  }
+  pose = navmap::Pose2(v[0], v[1], v[2]);
+  return "";
+}
+
+/// The usage lines of the sensor flags.
+inline const char* SensorFlagsUsage() {
+  return "  --max-range-m M   readings at or above are no return (default: the log's, unless the\n"
+         "                    data contradicts it, or the no-return code found in the data)\n"
+         "  --min-range-m M   readings below are invalid (default: the log's, else 0)\n"
+         "  --range-noise-m S 1-sigma range noise (default: the log's, else estimated from the scans)\n"
+         "  --sensor-pose X,Y,YAW  mounting of the scanner on the robot [m, m, rad]\n"
+         "  --fov-deg F       field of view of FLASER/RLASER scans (default 180)\n";
+}
+
+/// Takes the current argument if it is a sensor flag; false if it is not one.
+inline bool TakeSensorFlag(ArgParser& args, navmap::io::SensorOverrides& o) {
+  const std::string a = args.arg();
+  if (a == "--max-range-m") {
+    o.max_range_m = args.Number();
+  } else if (a == "--min-range-m") {
+    o.min_range_m = args.Number();
+  } else if (a == "--range-noise-m") {
+    o.range_noise_m = args.Number();
+  } else if (a == "--fov-deg") {
+    o.fov_rad = args.Number() / kDegPerRad;
+  } else if (a == "--sensor-pose") {
+    navmap::Pose2 pose;
+    const std::string why = ParsePoseText(args.Value(), pose);
+    if (!why.empty()) args.Fail(a + ": " + why);
+    o.T_robot_sensor = pose;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+/// "81.91 m (inferred)" and the like.
+inline std::string ValueText(double v, const char* unit, navmap::io::ValueSource source) {
+  char buf[80];
+  if (std::isinf(v)) {
+    std::snprintf(buf, sizeof buf, "none (%s)", navmap::io::ToString(source));
+  } else {
+    std::snprintf(buf, sizeof buf, "%.6g %s (%s)", v, unit, navmap::io::ToString(source));
+  }
+  return buf;
+}
+
+inline void PrintSensorReport(FILE* f, const navmap::io::SensorReport& s) {
+  using navmap::io::ValueSource;
+  std::string noise = ValueText(s.range_noise_m, "m", s.range_noise_source);
+  if (s.range_noise_source == ValueSource::kInferred) {
+    noise += ", from " + std::to_string(s.range_noise_scans) + " scans";
+  }
+  std::fprintf(f, "sensor: max range %s, min range %s, range noise %s, fov %s, pose %.3g,%.3g,%.3g (%s)\n",
+               ValueText(s.max_range_m, "m", s.max_range_source).c_str(),
+               ValueText(s.min_range_m, "m", s.min_range_source).c_str(), noise.c_str(),
+               ValueText(s.fov_rad * kDegPerRad, "deg", s.fov_source).c_str(), s.T_robot_sensor.x(),
+               s.T_robot_sensor.y(), s.T_robot_sensor.theta(),
+               navmap::io::ToString(s.sensor_pose_source));
+  if (s.no_return_code_m) {
+    std::fprintf(f, "no return: code %.6g m (%s), %ld beams in all\n", *s.no_return_code_m,
+                 s.no_return_rule.c_str(), s.no_return_beams);
+  } else {
+    std::fprintf(f, "no return: no code found in the data, %ld beams at or beyond the max range\n",
+                 s.no_return_beams);
+  }
+  std::fprintf(f, "timestamps: %s (%ld zero, %ld repeated, %ld going back, %ld not finite)\n",
+               navmap::io::ToString(s.timestamps), s.stamps_zero, s.stamps_repeated, s.stamps_back,
+               s.stamps_not_finite);
+  for (const std::string& note : s.notes) std::fprintf(f, "  %s\n", note.c_str());
+}
+
+/// A JSON number, or null when not finite.
+inline std::string JsonNumber(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+/// The sensor report as one JSON object.
+inline std::string SensorReportJson(const navmap::io::SensorReport& s) {
+  using navmap::io::ToString;
+  const auto value = [](double v, navmap::io::ValueSource source) {
+    return "{\"value\": " + JsonNumber(v) + ", \"source\": \"" + ToString(source) + "\"}";
+  };
+  std::string notes;
+  for (const std::string& n : s.notes) {
+    std::string escaped;
+    for (const char c : n) {
+      if (c == '"' || c == '\\') escaped += '\\';
+      escaped += c;
+    }
+    notes += (notes.empty() ? "\"" : ", \"") + escaped + "\"";
+  }
+  return "{\"max_range_m\": " + value(s.max_range_m, s.max_range_source) +
+         ", \"min_range_m\": " + value(s.min_range_m, s.min_range_source) +
+         ", \"range_noise_m\": " + value(s.range_noise_m, s.range_noise_source) +
+         ", \"range_noise_scans\": " + std::to_string(s.range_noise_scans) +
+         ", \"fov_deg\": " + value(s.fov_rad * kDegPerRad, s.fov_source) +
+         ", \"sensor_pose\": {\"value\": [" + JsonNumber(s.T_robot_sensor.x()) + ", " +
+         JsonNumber(s.T_robot_sensor.y()) + ", " + JsonNumber(s.T_robot_sensor.theta()) +
+         "], \"source\": \"" + ToString(s.sensor_pose_source) + "\"}" +
+         ", \"no_return_code_m\": " + (s.no_return_code_m ? JsonNumber(*s.no_return_code_m) : "null") +
+         ", \"no_return_rule\": \"" + s.no_return_rule + "\"" +
+         ", \"no_return_beams\": " + std::to_string(s.no_return_beams) +
+         ", \"timestamps\": {\"status\": \"" + ToString(s.timestamps) +
+         "\", \"zero\": " + std::to_string(s.stamps_zero) +
+         ", \"repeated\": " + std::to_string(s.stamps_repeated) +
+         ", \"going_back\": " + std::to_string(s.stamps_back) +
+         ", \"not_finite\": " + std::to_string(s.stamps_not_finite) + "}" +
+         ", \"notes\": [" + notes + "]}";
+}
+
+}  // namespace navmap_apps
