@@ -99,9 +99,10 @@ struct RunOutputs {
 
 /// Reads the whole log once with `params`; returns the table row.
 TableRow RunOnce(const Options& opt, const navmap::SegmenterParams& params, RunOutputs out,
-                 navmap::io::ReadDiagnostics& read_diag) {
+                 navmap::io::ReadDiagnostics& read_diag, navmap::io::SensorReport& sensor) {
   navmap::io::ReaderOptions ro;
   ro.strict = opt.strict;
+  ro.sensor = opt.sensor;
   auto reader = navmap::io::OpenLog(opt.log, ro);
   navmap::Segmenter segmenter(params);
   navmap::Scan scan;
@@ -127,6 +128,7 @@ TableRow RunOnce(const Options& opt, const navmap::SegmenterParams& params, RunO
   }
   progress.Finish(row.scans);
   read_diag = reader->diagnostics();
+  sensor = reader->sensor_report();
   return row;
 }
 
@@ -145,7 +147,8 @@ void PrintHeader() {
               "[ms]", "", "", "", "[cm]", "[cm]");
 }
 
-void WriteSummaryJson(const std::string& path, const char* alg, double threshold_m, const TableRow& r) {
+void WriteSummaryJson(const std::string& path, const char* alg, double threshold_m, const TableRow& r,
+                      const navmap::io::SensorReport& sensor) {
   std::ofstream out(path);
   if (!out) throw navmap::Error("cannot write " + path);
   const double total = r.t_pre_ms + r.t_seg_ms + r.t_post_ms;
@@ -153,11 +156,12 @@ void WriteSummaryJson(const std::string& path, const char* alg, double threshold
   std::snprintf(buf, sizeof buf,
                 "{\"algorithm\": \"%s\", \"threshold_m\": %.6g, \"scans\": %ld, \"t_pre_ms\": %.6f, "
                 "\"t_seg_ms\": %.6f, \"t_post_ms\": %.6f, \"t_total_ms\": %.6f, \"s_min\": %ld, "
-                "\"s_mean\": %.4f, \"s_max\": %ld, \"d_mean_cm\": %.4f, \"d_max_cm\": %.4f}\n",
+                "\"s_mean\": %.4f, \"s_max\": %ld, \"d_mean_cm\": %.4f, \"d_max_cm\": %.4f, "
+                "\"sensor\": ",
                 alg, threshold_m, r.scans, r.PerScan(r.t_pre_ms), r.PerScan(r.t_seg_ms),
                 r.PerScan(r.t_post_ms), r.PerScan(total), r.s_min, r.s_mean(), r.s_max,
                 100.0 * r.PerScan(r.d_mean_sum_m), 100.0 * r.PerScan(r.d_max_sum_m));
-  out << buf;
+  out << buf << navmap_apps::SensorReportJson(sensor) << "}\n";
   if (!out) throw navmap::Error("cannot write " + path);
 }
 
@@ -172,13 +176,15 @@ int RunMain(const Options& opt) {
   Picture picture;
   RunOutputs outputs{opt.output.empty() ? nullptr : &jsonl, opt.svg.empty() ? nullptr : &picture};
   navmap::io::ReadDiagnostics read_diag;
-  const TableRow row = RunOnce(opt, opt.params, outputs, read_diag);
+  navmap::io::SensorReport sensor;
+  const TableRow row = RunOnce(opt, opt.params, outputs, read_diag, sensor);
   const char* alg = navmap::ToString(opt.params.algorithm);
   const double t = opt.params.main_threshold_m();
   PrintHeader();
   PrintRow(alg, t, row);
   PrintSummary(stdout, opt, row.diag, read_diag);
-  if (!opt.summary_json.empty()) WriteSummaryJson(opt.summary_json, alg, t, row);
+  navmap_apps::PrintSensorReport(stdout, sensor);
+  if (!opt.summary_json.empty()) WriteSummaryJson(opt.summary_json, alg, t, row, sensor);
   if (!opt.svg.empty()) {
     char caption[200];
     std::snprintf(caption, sizeof caption, "navmap_segment %s T=%.3f m: %ld scans, %.1f segments/scan",
@@ -199,12 +205,13 @@ int RunSweep(const Options& opt) {
   std::vector<double> means;
   PrintHeader();
   navmap::io::ReadDiagnostics read_diag;
+  navmap::io::SensorReport sensor;
   Options quiet = opt;
   quiet.progress = 0;
   for (double f : factors) {
     navmap::SegmenterParams p = opt.params;
     p.set_main_threshold_m(base * f);
-    const TableRow row = RunOnce(quiet, p, RunOutputs{}, read_diag);
+    const TableRow row = RunOnce(quiet, p, RunOutputs{}, read_diag, sensor);
     PrintRow(navmap::ToString(p.algorithm), base * f, row);
     means.push_back(row.s_mean());
   }
@@ -216,6 +223,7 @@ int RunSweep(const Options& opt) {
               mean > 0 ? 100.0 * std::sqrt(var) / mean : 0.0,
               means.front() > 0 ? means.back() / means.front() : 0.0);
   PrintSummary(stdout, opt, navmap::SegmentationDiagnostics{}, read_diag);
+  navmap_apps::PrintSensorReport(stdout, sensor);
   return 0;
 }
 
@@ -226,6 +234,7 @@ int main(int argc, char** argv) {
   const Options opt = ParseArgs(argc, argv);
   try {
     navmap::Segmenter check(opt.params);  // validates every field
+    ThrowIfInvalid(opt.sensor.Validate());
   } catch (const navmap::InvalidArgument& e) {
     std::fprintf(stderr, "navmap_segment: error: %s\n", e.what());
     return kExitUsage;

@@ -16,6 +16,7 @@
 #include "navmap/io/log_reader.hpp"
 #include "navmap/io/svg.hpp"
 #include "common/cli.hpp"
+#include "common/sensor_flags.hpp"
 #include "navmap/segmentation/segmenter.hpp"
 
 namespace navmap_segment {
@@ -29,6 +30,7 @@ constexpr int kExitOk = 0, kExitRuntime = 1, kExitUsage = 2, kExitInput = 3, kEx
 struct Options {
   std::string log;
   navmap::SegmenterParams params;
+  navmap::io::SensorOverrides sensor;
   std::string output, summary_json, svg;
   bool sweep = false, strict = false, print_config = false;
   int progress = -1;  // -1: when stderr is a terminal
@@ -40,6 +42,8 @@ inline void Usage(FILE* f) {
       "                      [--threshold-per-m K] [--output segments.jsonl]\n"
       "                      [--summary-json summary.json] [--svg picture.svg] [--sweep]\n"
       "                      [--strict] [--progress|--no-progress] [--print-config]\n"
+      "                      [--max-range-m M] [--min-range-m M] [--range-noise-m S]\n"
+      "                      [--sensor-pose X,Y,YAW] [--fov-deg F]\n"
       "LOG is a CARMEN log (plain or .gz) or an MRPT rawlog, detected from the content.\n"
       "  --algorithm       segmenter (default iepf)\n"
       "  --threshold-m     main threshold at range 0 [m]: SEF range jump, LT/IEPF distance;\n"
@@ -51,6 +55,7 @@ inline void Usage(FILE* f) {
       "  --sweep           vary the threshold (x0.5 .. x2) and report segment-count stability\n"
       "  --strict          stop at the first corrupt record (exit 4)\n"
       "  --print-config    print the effective parameters, defaults included, and exit\n");
+  std::fputs(navmap_apps::SensorFlagsUsage(), f);
 }
 
 inline void SetThresholdSlope(navmap::SegmenterParams& p, double k) {
@@ -87,6 +92,7 @@ inline Options ParseArgs(int argc, char** argv) {
       o.progress = a == "--progress" ? 1 : 0;
     } else if (a == "--print-config") {
       o.print_config = true;
+    } else if (navmap_apps::TakeSensorFlag(args, o.sensor)) {
     } else {
       args.TakeLog(o.log);
     }

@@ -6,8 +6,12 @@
 /// p_{i-1} p_{i+1} meets ray i at range r̂_i. The residual e_i = r_i - r̂_i is, to first order,
 /// δr_i - (δr_{i-1} + δr_{i+1}) / 2, of variance 1.5 σ² whatever the wall's distance and
 /// incidence, and zero without noise on any straight wall. Corners, edges, mixed pixels and
-/// curved objects give large residuals at a few beams; the median absolute residual ignores
-/// them while they are less than half of the triples. So σ̂ = 1.4826 · median|e| / √1.5.
+/// curved objects give large residuals at a few beams; a trimmed mean of squares ignores them
+/// while they are less than a quarter of the triples: the smallest 75 % of the |e| of a normal
+/// variable have a mean square of 0.3684 times its variance, so
+/// σ̂ = sqrt(mean of the smallest 75 % of e² / 0.3684 / 1.5). Unlike the median absolute
+/// residual, this does not stick to multiples of the quantum of ranges written in whole
+/// centimetres (or 5 cm, as some logs are).
 ///
 /// Triples across a depth jump (a neighbour gap beyond `max_gap_sigmas` · the gap of a wall
 /// seen head-on, and 3 σ) or at grazing incidence, where a residual is dominated by the
@@ -80,9 +84,15 @@ inline double EstimateRangeNoise(const Scan& scan, std::vector<double>& scratch,
   scratch.clear();
   RangeNoiseResiduals(scan, scratch);
   if (scratch.size() < min_triples) return 0.0;
-  for (double& e : scratch) e = std::abs(e);
-  const double mad = detail::MedianOf(scratch);
-  const double sigma = 1.4826 * mad / std::sqrt(1.5);
+  for (double& e : scratch) e = e * e;
+  // E[x^2 | |x| < z] for x ~ N(0, 1) and z its 75 % quantile of |x| (1.1503): 1 - 2 z phi(z) / 0.75.
+  constexpr double kTrimmedShare = 0.75, kTrimmedMeanSquare = 0.3684;
+  const auto kept = static_cast<std::ptrdiff_t>(kTrimmedShare * static_cast<double>(scratch.size()));
+  std::nth_element(scratch.begin(), scratch.begin() + kept, scratch.end());
+  double sum = 0.0;
+  for (auto it = scratch.begin(); it != scratch.begin() + kept; ++it) sum += *it;
+  const double mean_square = sum / static_cast<double>(kept);
+  const double sigma = std::sqrt(mean_square / kTrimmedMeanSquare / 1.5);
   return std::clamp(sigma, kMinRangeNoiseM, kMaxRangeNoiseM);
 }
 
