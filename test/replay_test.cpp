@@ -34,8 +34,14 @@ struct SimRun {
   std::size_t map_bytes = 0;
 };
 
+/// How the simulated log stamps its scans and whether its odometry glitches.
+struct LogStyle {
+  double stamp_step_s = 0.1;  ///< 0: every stamp is zero, as in some keyframe logs
+  int glitch_at = -1;         ///< from this scan on, the odometry is 3 m off (a jump), or -1
+};
+
 SimRun Simulate(const MapperParams& params, std::uint64_t seed, int steps = 240,
-                bool with_odometry = true) {
+                bool with_odometry = true, LogStyle style = {}) {
   const sim::World world = Hall();
   const sim::Simulator simulator(sim::SickPls());
   std::mt19937_64 rng(seed);
@@ -57,8 +63,9 @@ SimRun Simulate(const MapperParams& params, std::uint64_t seed, int steps = 240,
       odom = truth;
     }
     sim::SimulatedScan s = simulator.Simulate(world, truth, seed * 1000 + static_cast<std::uint64_t>(k));
-    s.scan.stamp_s = 0.1 * k;
-    if (with_odometry) s.scan.T_odom_robot = odom;
+    s.scan.stamp_s = style.stamp_step_s * k;
+    const Pose2 glitch = style.glitch_at >= 0 && k >= style.glitch_at ? Pose2(3.0, 0.0, 0.0) : Pose2();
+    if (with_odometry) s.scan.T_odom_robot = glitch * odom;
     run.steps.push_back(mapper.Process(s.scan));
     run.truth.push_back(truth);
     run.odometry.push_back(odom);
@@ -113,6 +120,40 @@ TEST(Replay, ScansWithoutOdometryUseConstantVelocity) {
   for (std::size_t k = 1; k < run.steps.size(); ++k) {
     EXPECT_EQ(run.steps[k].prediction, Prediction::kConstantVelocity) << "scan " << k;
   }
+}
+
+TEST(Replay, StepsWithoutUsableStampsAreJudgedByTheirLength) {
+  // All stamps zero: no time between scans, so no speed. Keyframe steps (about 0.9 m, 40 scans
+  // for one and a half laps) are no jumps; they are judged against the log's recent steps.
+  for (const int steps : {240, 40}) {
+    SCOPED_TRACE(std::to_string(steps) + " scans");
+    LogStyle zero;
+    zero.stamp_step_s = 0.0;
+    const SimRun run = Simulate(MapperParams{}, 6, steps, true, zero);
+    for (std::size_t k = 1; k < run.steps.size(); ++k) {
+      EXPECT_EQ(run.steps[k].prediction, Prediction::kOdometryStep) << "scan " << k;
+    }
+    const double odom_err = MeanError(run.odometry, run.truth);
+    const double est_err = MeanError(run.estimate, run.truth);
+    std::printf("zero stamps, %d scans: mean position error: odometry %.3f m, navmap %.3f m\n",
+                steps, odom_err, est_err);
+    EXPECT_LT(est_err, 0.05);
+    EXPECT_LT(est_err, 0.3 * odom_err);
+  }
+}
+
+TEST(Replay, AnOdometryJumpIsFoundWithoutUsableStamps) {
+  LogStyle style;
+  style.stamp_step_s = 0.0;
+  style.glitch_at = 120;
+  const SimRun run = Simulate(MapperParams{}, 7, 240, true, style);
+  EXPECT_EQ(run.steps[120].prediction, Prediction::kOdometryJump);
+  for (std::size_t k = 1; k < run.steps.size(); ++k) {
+    if (k != 120) {
+      EXPECT_EQ(run.steps[k].prediction, Prediction::kOdometryStep) << "scan " << k;
+    }
+  }
+  EXPECT_LT(MeanError(run.estimate, run.truth), 0.05);
 }
 
 TEST(Replay, MapGrowsWithTheEnvironmentNotTheScans) {
