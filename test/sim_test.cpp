@@ -140,6 +140,121 @@ TEST(World, RandomWorldParamsValidateNamesEachField) {
   EXPECT_THROW(RandomWorld(p, 1), InvalidArgument);
 }
 
+TEST(World, OpenAreaIsFreeGroundWithoutWalls) {
+  World world;
+  world.AddOpenArea({{-5, -5}, {5, -5}, {5, 5}, {-5, 5}});
+  world.AddBox({2, 2}, {3, 3});
+  EXPECT_EQ(world.walls().size(), 4u);  // the box only
+  EXPECT_EQ(world.walls()[0].shape, 1);
+  EXPECT_TRUE(world.rooms().empty());
+  ASSERT_EQ(world.open_areas().size(), 1u);
+  EXPECT_TRUE(world.IsFree({0, 0}, 0.3));
+  EXPECT_FALSE(world.IsFree({2.5, 2.5}, 0.0));  // inside the box
+  EXPECT_FALSE(world.IsFree({6, 0}, 0.0));      // outside the open area
+  const auto [lo, hi] = world.RoomBounds();
+  EXPECT_EQ(lo, Eigen::Vector2d(-5, -5));
+  EXPECT_EQ(hi, Eigen::Vector2d(5, 5));
+  const std::vector<Pose2> poses = SampleFreePoses(world, 20, 3);
+  ASSERT_EQ(poses.size(), 20u);
+  for (const Pose2& pose : poses) EXPECT_TRUE(world.IsFree(pose.translation(), 0.3));
+  // Nothing beyond: the beams that miss the box get no echo.
+  const SimulatedScan s = Simulator(SickPls()).Simulate(world, Pose2(0, 0, 0.8), 1);
+  long echoes = 0;
+  for (const BeamTruth& t : s.truth) echoes += t.echo;
+  EXPECT_GT(echoes, 0);
+  EXPECT_LT(echoes, 100);
+}
+
+TEST(World, OutdoorWorldIsReproducibleSparseAndKeepsItsDistances) {
+  const OutdoorWorldParams params;
+  const double h = 0.5 * params.pose_area_size_m;
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const World a = OutdoorWorld(params, seed), b = OutdoorWorld(params, seed);
+    ASSERT_EQ(a.walls().size(), b.walls().size());
+    for (std::size_t i = 0; i < a.walls().size(); ++i) {
+      EXPECT_EQ(a.walls()[i].start, b.walls()[i].start);
+    }
+    EXPECT_TRUE(a.rooms().empty());
+    ASSERT_EQ(a.open_areas().size(), 1u);
+    int buildings = 0, trees = 0, poles = 0;
+    for (const auto& poly : a.obstacles()) {
+      const double side_m = (poly[1] - poly[0]).norm();
+      if (poly.size() == 8) {  // a trunk: an octagon within the radius limits, off the area
+        ++trees;
+        Eigen::Vector2d c = Eigen::Vector2d::Zero();
+        for (const auto& v : poly) c += v / 8.0;
+        EXPECT_GE((poly[0] - c).norm(), params.min_trunk_radius_m - 1e-9);
+        EXPECT_LE((poly[0] - c).norm(), params.max_trunk_radius_m + 1e-9);
+        EXPECT_LE(c.norm(), params.clutter_radius_m);
+        EXPECT_GE(c.cwiseAbs().maxCoeff(), h + params.gap_m);
+      } else if (side_m < 1.0) {
+        ++poles;
+        EXPECT_NEAR(side_m, params.pole_size_m, 1e-9);
+      } else {  // a building: its nearest point within the distance band
+        ++buildings;
+        const double nearest_m = detail::PolygonDistance(Eigen::Vector2d::Zero(), poly);
+        EXPECT_GE(nearest_m, params.min_building_distance_m);
+        EXPECT_LE(nearest_m, params.max_building_distance_m);
+        EXPECT_GE(side_m, params.min_building_size_m - 1e-9);
+        EXPECT_LE(side_m, params.max_building_size_m + 1e-9);
+      }
+    }
+    EXPECT_GE(buildings, params.min_buildings);
+    EXPECT_LE(buildings, params.max_buildings);
+    EXPECT_EQ(trees, params.num_trees);
+    EXPECT_EQ(poles, params.num_poles);
+    EXPECT_EQ(a.walls().size(), std::size_t(4 * buildings + 8 * trees + 4 * poles));
+    const std::vector<Pose2> poses = SampleFreePoses(a, 5, seed);
+    ASSERT_EQ(poses.size(), 5u);
+    SimSensorParams sensor = SickPls();
+    sensor.max_range_m = 80.0;
+    const SimulatedScan s = Simulator(sensor).Simulate(a, poses[0], seed);
+    long echoes = 0;
+    for (const BeamTruth& t : s.truth) echoes += t.echo;
+    EXPECT_GT(echoes, 0);                      // buildings and trunks in sight
+    EXPECT_LT(echoes, long(s.truth.size()));  // and open space
+  }
+  EXPECT_NE(OutdoorWorld(params, 1).walls()[0].start, OutdoorWorld(params, 2).walls()[0].start);
+}
+
+TEST(World, OutdoorWorldParamsValidateNamesEachField) {
+  OutdoorWorldParams p;
+  p.pose_area_size_m = -1.0;
+  p.min_buildings = -1;
+  p.max_buildings = -2;
+  p.min_building_distance_m = -5.0;
+  p.max_building_distance_m = -10.0;
+  p.min_building_size_m = 0.0;
+  p.max_building_size_m = -1.0;
+  p.num_trees = -1;
+  p.min_trunk_radius_m = 0.0;
+  p.max_trunk_radius_m = -1.0;
+  p.num_poles = -1;
+  p.pole_size_m = 0.0;
+  p.clutter_radius_m = 0.0;
+  p.gap_m = -1.0;
+  const auto v = p.Validate();
+  EXPECT_EQ(v.size(), 14u);
+  for (const char* f :
+       {"pose_area_size_m", "min_buildings", "max_buildings", "min_building_distance_m",
+        "max_building_distance_m", "min_building_size_m", "max_building_size_m", "num_trees",
+        "min_trunk_radius_m", "max_trunk_radius_m", "num_poles", "pole_size_m",
+        "clutter_radius_m", "gap_m"}) {
+    EXPECT_TRUE(HasField(v, std::string("OutdoorWorldParams.") + f)) << f;
+  }
+  OutdoorWorldParams close;
+  close.min_building_distance_m = 7.0;  // inside the default 10 m pose area's corners
+  try {
+    (void)OutdoorWorld(close, 1);
+    FAIL() << "no exception";
+  } catch (const InvalidArgument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("OutdoorWorldParams.min_building_distance_m"), std::string::npos);
+    EXPECT_NE(what.find("half the diagonal of the pose area"), std::string::npos);
+  }
+}
+
 TEST(Simulator, NoiseFreeRangesMatchTheHandComputedRoom) {
   const Simulator sim(NoiseFree(SickPls()));
   const SimulatedScan s = sim.Simulate(Rectangle(10, 8), Pose2(4, 3, 0), 1);
@@ -389,6 +504,62 @@ TEST(Simulator, ValidateNamesEachBrokenField) {
   }
   wide.num_beams = 361;
   EXPECT_NO_THROW(Simulator{wide});
+}
+
+TEST(Simulator, NoEchoCodeIsWrittenAndClassifiedByTheStatedMaxRange) {
+  SimSensorParams p = SickPls();
+  p.max_range_m = 20.0;  // the corridor's far end (39 m) is out of reach
+  p.no_echo = NoEchoReading::kCode;
+  p.no_echo_code_m = 81.91;
+  p.dropout_probability = 0.05;
+  const Simulator sim(p);
+  SimulatedScan s = sim.Simulate(LongCorridorWorld(), Pose2(1, 1.2, 0), 1);
+  EXPECT_EQ(s.scan.sensor.max_range_m, 20.0);
+  long no_echo = 0, dropouts = 0;
+  for (std::size_t i = 0; i < s.truth.size(); ++i) {
+    if (s.truth[i].echo) {
+      EXPECT_TRUE(s.scan.valid(i)) << "beam " << i;
+      EXPECT_LT(s.scan.ranges_m[i], p.max_range_m) << "beam " << i;
+      continue;
+    }
+    ++no_echo;
+    dropouts += s.truth[i].dropout;
+    EXPECT_EQ(s.scan.ranges_m[i], 81.91) << "beam " << i;
+    EXPECT_EQ(s.scan.status[i], BeamStatus::kMaxRange) << "beam " << i;
+  }
+  EXPECT_EQ(s.truth[180].wall_id, -1);  // straight down the corridor
+  EXPECT_GT(dropouts, 0);
+  EXPECT_GT(no_echo, dropouts);
+  // A log that does not state the range hands the code on as a reading.
+  s.scan.sensor.max_range_m = std::numeric_limits<double>::infinity();
+  s.scan.Classify();
+  for (std::size_t i = 0; i < s.truth.size(); ++i) EXPECT_TRUE(s.scan.valid(i)) << "beam " << i;
+  // The default stays max range.
+  EXPECT_EQ(SimSensorParams{}.no_echo, NoEchoReading::kMaxRange);
+}
+
+TEST(Simulator, ValidateRejectsANoEchoCodeInsideTheRange) {
+  SimSensorParams p = SickPls();
+  p.no_echo_code_m = 10.0;  // below max range, but not used: fine
+  EXPECT_TRUE(p.Validate().empty());
+  p.no_echo = NoEchoReading::kCode;
+  for (const double code : {10.0, std::numeric_limits<double>::infinity(),
+                            std::numeric_limits<double>::quiet_NaN()}) {
+    p.no_echo_code_m = code;
+    const auto v = p.Validate();
+    ASSERT_EQ(v.size(), 1u) << code;
+    EXPECT_EQ(v[0].field, "SimSensorParams.no_echo_code_m");
+    EXPECT_EQ(v[0].rule, "must be finite and >= max_range_m when no_echo is kCode");
+  }
+  p.no_echo_code_m = p.max_range_m;
+  EXPECT_TRUE(p.Validate().empty());
+  p.no_echo_code_m = 1.0;
+  try {
+    Simulator sim(p);
+    FAIL() << "no exception";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("SimSensorParams.no_echo_code_m"), std::string::npos);
+  }
 }
 
 /// A ground-truth portion from p to q (sensor frame) with `points` valid beams.

@@ -65,6 +65,10 @@ std::vector<Violation> SimSensorParams::Validate() const {
         "mixed_pixel_probability", mixed_pixel_probability, "must be in [0, 1]");
   check(mixed_pixel_min_jump_m > 0.0, "mixed_pixel_min_jump_m", mixed_pixel_min_jump_m,
         "must be > 0");
+  check(no_echo != NoEchoReading::kCode ||
+            (std::isfinite(no_echo_code_m) && no_echo_code_m >= max_range_m),
+        "no_echo_code_m", no_echo_code_m,
+        "must be finite and >= max_range_m when no_echo is kCode");
   return out;
 }
 
@@ -156,6 +160,16 @@ void Simulator::CastRays(const World& world, const Pose2& T_world_sensor,
 
 namespace {
 
+/// What a beam without echo reads.
+double NoEchoRange(const SimSensorParams& params) {
+  switch (params.no_echo) {
+    case NoEchoReading::kMaxRange: return params.max_range_m;
+    case NoEchoReading::kZero: return 0.0;
+    case NoEchoReading::kCode: return params.no_echo_code_m;
+  }
+  return 0.0;
+}
+
 /// Readings and per-beam truth from the true ranges: dropouts, mixed pixels, then noise.
 void DrawReadings(const SimSensorParams& params, const std::vector<int>& wall_ids,
                   const std::vector<double>& true_ranges_m, std::uint64_t seed,
@@ -163,7 +177,7 @@ void DrawReadings(const SimSensorParams& params, const std::vector<int>& wall_id
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   std::normal_distribution<double> gauss(0.0, 1.0);
-  const double no_echo_m = params.no_echo == NoEchoReading::kMaxRange ? params.max_range_m : 0.0;
+  const double no_echo_m = NoEchoRange(params);
   const int n = static_cast<int>(wall_ids.size());
   readings_m.assign(wall_ids.size(), no_echo_m);
   truth.assign(wall_ids.size(), BeamTruth{});

@@ -24,6 +24,11 @@ namespace navmap::sim {
 enum class NoEchoReading : std::uint8_t {
   kMaxRange,  ///< range = max_range_m (classified BeamStatus::kMaxRange), as SICK scanners do
   kZero,      ///< range = 0 (classified BeamStatus::kNonPositive), as Hokuyo error codes do
+  /// range = SimSensorParams::no_echo_code_m, a code beyond the measuring range, as SICK
+  /// LMS2xx outdoor scanners write 81.91 m. Model() states max_range_m, so the code is
+  /// classified BeamStatus::kMaxRange; a log that does not state it (SensorModel::max_range_m
+  /// = +infinity) hands it on as a reading.
+  kCode,
 };
 
 /// The simulated scanner. Beam i points at start_angle_rad + i * angle_increment_rad in the
@@ -42,6 +47,9 @@ struct SimSensorParams {
   double mixed_pixel_probability = 0.0;  ///< chance that a beam at a depth jump blends, [0, 1]
   double mixed_pixel_min_jump_m = 0.3;   ///< true-range jump that makes a depth jump [m], > 0
   NoEchoReading no_echo = NoEchoReading::kMaxRange;  ///< what a beam without echo reads
+  /// The reading of a beam without echo when no_echo is kCode [m]; then finite and
+  /// >= max_range_m (a code inside the measuring range would pass for an echo). Unused otherwise.
+  double no_echo_code_m = 81.91;
 
   /// Every broken rule, one Violation per field ("SimSensorParams.<field>").
   [[nodiscard]] std::vector<Violation> Validate() const;

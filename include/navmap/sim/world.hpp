@@ -2,8 +2,9 @@
 /// @file
 /// A polygonal 2D world for the scan simulator: a list of wall segments, each with an id, built
 /// from rooms (closed polygons whose inside is free), obstacles (closed polygons whose inside is
-/// solid: boxes, pillars) and open polylines (partitions). Also a few ready-made worlds for tests
-/// and a seeded random-world generator. All coordinates are in the world frame, in metres.
+/// solid: boxes, pillars) and open polylines (partitions); open areas are free ground without
+/// walls (outdoors). Also a few ready-made worlds for tests and seeded random indoor and outdoor
+/// generators. All coordinates are in the world frame, in metres.
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -98,32 +99,48 @@ class World {
   void AddPolyline(const std::vector<Eigen::Vector2d>& vertices) {
     AddChain(vertices, /*closed=*/false);
   }
+  /// A closed polygon (>= 3 vertices) of free ground without walls around it (outdoors): poses
+  /// are sampled in it, and beams leave it unless something stands in their way.
+  void AddOpenArea(const std::vector<Eigen::Vector2d>& vertices) {
+    open_areas_.push_back(vertices);
+    ++num_shapes_;
+  }
 
   [[nodiscard]] const std::vector<Wall>& walls() const { return walls_; }
   [[nodiscard]] const std::vector<std::vector<Eigen::Vector2d>>& rooms() const { return rooms_; }
   [[nodiscard]] const std::vector<std::vector<Eigen::Vector2d>>& obstacles() const {
     return obstacles_;
   }
+  [[nodiscard]] const std::vector<std::vector<Eigen::Vector2d>>& open_areas() const {
+    return open_areas_;
+  }
 
-  /// True when p is inside some room, outside every obstacle and at least `clearance_m` from
-  /// every wall.
+  /// True when p is inside some room or open area, outside every obstacle and at least
+  /// `clearance_m` from every wall.
   [[nodiscard]] bool IsFree(const Eigen::Vector2d& p, double clearance_m) const {
     const auto inside = [&p](const auto& poly) { return detail::InsidePolygon(p, poly); };
-    if (std::none_of(rooms_.begin(), rooms_.end(), inside)) return false;
+    if (std::none_of(rooms_.begin(), rooms_.end(), inside) &&
+        std::none_of(open_areas_.begin(), open_areas_.end(), inside)) {
+      return false;
+    }
     if (std::any_of(obstacles_.begin(), obstacles_.end(), inside)) return false;
     return std::all_of(walls_.begin(), walls_.end(), [&](const Wall& w) {
       return detail::PointSegmentDistance(p, w.start, w.end) >= clearance_m;
     });
   }
 
-  /// Lower and upper corner of the rooms' bounding box (zero if there are no rooms).
+  /// Lower and upper corner of the bounding box of the rooms and open areas (zero if there are
+  /// none).
   [[nodiscard]] std::pair<Eigen::Vector2d, Eigen::Vector2d> RoomBounds() const {
-    if (rooms_.empty()) return {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
-    Eigen::Vector2d lo = rooms_[0][0], hi = rooms_[0][0];
-    for (const auto& room : rooms_) {
-      for (const auto& v : room) {
-        lo = lo.cwiseMin(v);
-        hi = hi.cwiseMax(v);
+    const auto& first = rooms_.empty() ? open_areas_ : rooms_;
+    if (first.empty()) return {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
+    Eigen::Vector2d lo = first[0][0], hi = first[0][0];
+    for (const auto* polys : {&rooms_, &open_areas_}) {
+      for (const auto& poly : *polys) {
+        for (const auto& v : poly) {
+          lo = lo.cwiseMin(v);
+          hi = hi.cwiseMax(v);
+        }
       }
     }
     return {lo, hi};
@@ -139,12 +156,14 @@ class World {
   std::vector<Wall> walls_;
   std::vector<std::vector<Eigen::Vector2d>> rooms_;
   std::vector<std::vector<Eigen::Vector2d>> obstacles_;
+  std::vector<std::vector<Eigen::Vector2d>> open_areas_;
   int num_shapes_ = 0;
 };
 
-/// Up to `count` poses drawn uniformly in the rooms' free space (World::IsFree with
-/// `clearance_m`), with uniform headings; reproducible for a given seed. Fewer poses come back
-/// only if 1000 * count draws were not enough (a world with almost no free space).
+/// Up to `count` poses drawn uniformly in the free space of the rooms and open areas
+/// (World::IsFree with `clearance_m`), with uniform headings; reproducible for a given seed.
+/// Fewer poses come back only if 1000 * count draws were not enough (a world with almost no
+/// free space).
 inline std::vector<Pose2> SampleFreePoses(const World& world, int count, std::uint64_t seed,
                                           double clearance_m = 0.3) {
   std::vector<Pose2> poses;
@@ -314,6 +333,143 @@ inline World RandomWorld(const RandomWorldParams& params, std::uint64_t seed) {
   };
   for (const auto& room : room_frame.rooms()) world.AddRoom(to_world(room));
   for (const auto& obstacle : room_frame.obstacles()) world.AddObstacle(to_world(obstacle));
+  return world;
+}
+
+/// Parameters of OutdoorWorld. Distances are from the world origin, the centre of the area in
+/// which the scanner stands.
+struct OutdoorWorldParams {
+  double pose_area_size_m = 10.0;  ///< side of the open square where poses are sampled [m], > 0
+  int min_buildings = 3;           ///< fewest buildings, >= 0
+  int max_buildings = 6;           ///< most buildings, >= min_buildings
+  double min_building_distance_m = 25.0;  ///< least distance of a building's nearest point [m],
+                                          ///< > half the pose area's diagonal
+  double max_building_distance_m = 45.0;  ///< most distance of it [m], >= min_building_distance_m
+  double min_building_size_m = 8.0;   ///< shortest side of a building [m], > 0
+  double max_building_size_m = 25.0;  ///< longest side [m], >= min_building_size_m
+  int num_trees = 25;                 ///< trunks wanted (octagons), >= 0
+  double min_trunk_radius_m = 0.15;   ///< [m], > 0
+  double max_trunk_radius_m = 0.4;    ///< [m], >= min_trunk_radius_m
+  int num_poles = 10;                 ///< poles wanted (squares), >= 0
+  double pole_size_m = 0.1;           ///< side of a pole [m], > 0
+  double clutter_radius_m = 40.0;     ///< trees and poles stand within this distance [m], > 0
+  double gap_m = 1.0;  ///< least free gap between objects, and from the pose area [m], >= 0
+
+  [[nodiscard]] std::vector<Violation> Validate() const {
+    std::vector<Violation> out;
+    const auto check = [&out](bool ok, const char* field, double value, const char* rule) {
+      if (ok) return;
+      out.push_back({"OutdoorWorldParams." + std::string(field), detail::ToText(value), rule});
+    };
+    check(pose_area_size_m > 0.0, "pose_area_size_m", pose_area_size_m, "must be > 0");
+    check(min_buildings >= 0, "min_buildings", min_buildings, "must be >= 0");
+    check(max_buildings >= min_buildings, "max_buildings", max_buildings,
+          "must be >= min_buildings");
+    check(min_building_distance_m > pose_area_size_m / std::sqrt(2.0),
+          "min_building_distance_m", min_building_distance_m,
+          "must be > half the diagonal of the pose area");
+    check(max_building_distance_m >= min_building_distance_m, "max_building_distance_m",
+          max_building_distance_m, "must be >= min_building_distance_m");
+    check(min_building_size_m > 0.0, "min_building_size_m", min_building_size_m, "must be > 0");
+    check(max_building_size_m >= min_building_size_m, "max_building_size_m",
+          max_building_size_m, "must be >= min_building_size_m");
+    check(num_trees >= 0, "num_trees", num_trees, "must be >= 0");
+    check(min_trunk_radius_m > 0.0, "min_trunk_radius_m", min_trunk_radius_m, "must be > 0");
+    check(max_trunk_radius_m >= min_trunk_radius_m, "max_trunk_radius_m", max_trunk_radius_m,
+          "must be >= min_trunk_radius_m");
+    check(num_poles >= 0, "num_poles", num_poles, "must be >= 0");
+    check(pole_size_m > 0.0, "pole_size_m", pole_size_m, "must be > 0");
+    check(clutter_radius_m > 0.0, "clutter_radius_m", clutter_radius_m, "must be > 0");
+    check(gap_m >= 0.0, "gap_m", gap_m, "must be >= 0");
+    return out;
+  }
+};
+
+namespace detail {
+/// A regular polygon of `sides` vertices on a circle of `radius_m` around `centre`.
+inline std::vector<Eigen::Vector2d> RegularPolygon(const Eigen::Vector2d& centre, double radius_m,
+                                                   int sides, double heading_rad) {
+  std::vector<Eigen::Vector2d> poly;
+  for (int k = 0; k < sides; ++k) {
+    const double angle_rad = heading_rad + 2.0 * kPi * k / sides;
+    poly.push_back(centre + radius_m * Eigen::Vector2d(std::cos(angle_rad), std::sin(angle_rad)));
+  }
+  return poly;
+}
+
+/// Distance of p from the closed polygon's boundary.
+inline double PolygonDistance(const Eigen::Vector2d& p, const std::vector<Eigen::Vector2d>& poly) {
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
+    best = std::min(best, PointSegmentDistance(p, poly[j], poly[i]));
+  }
+  return best;
+}
+}  // namespace detail
+
+/// A sparse outdoor scene: an open square of free ground (the pose area, no walls) around the
+/// origin; rectangular buildings, each turned at random, whose nearest point lies
+/// min_building_distance_m to max_building_distance_m away; tree trunks (octagons) and poles
+/// (squares) scattered outside the pose area within clutter_radius_m. Objects keep gap_m from
+/// each other (bounding circles). Beyond them there is nothing: most beams get no echo.
+/// Reproducible for a seed. Throws InvalidArgument for invalid params.
+inline World OutdoorWorld(const OutdoorWorldParams& params, std::uint64_t seed) {
+  ThrowIfInvalid(params.Validate());
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  const auto uniform = [&](double lo, double hi) { return lo + (hi - lo) * u01(rng); };
+  const double h = 0.5 * params.pose_area_size_m;
+  World world;
+  world.AddOpenArea({{-h, -h}, {h, -h}, {h, h}, {-h, h}});
+  std::vector<std::pair<Eigen::Vector2d, double>> placed;  // bounding circles
+  const auto clear = [&](const Eigen::Vector2d& c, double radius_m) {
+    return std::all_of(placed.begin(), placed.end(), [&](const auto& other) {
+      return (other.first - c).norm() >= other.second + radius_m + params.gap_m;
+    });
+  };
+  const int spread = params.max_buildings - params.min_buildings + 1;
+  const int buildings = params.min_buildings + static_cast<int>(u01(rng) * spread);
+  for (int attempt = 0, built = 0; built < buildings && attempt < 200; ++attempt) {
+    const double w = uniform(params.min_building_size_m, params.max_building_size_m);
+    const double d = uniform(params.min_building_size_m, params.max_building_size_m);
+    const double bearing_rad = uniform(-kPi, kPi);
+    const double near_m = uniform(params.min_building_distance_m, params.max_building_distance_m);
+    const Eigen::Vector2d c = (near_m + 0.5 * d) * Eigen::Vector2d(std::cos(bearing_rad),
+                                                                   std::sin(bearing_rad));
+    const double heading_rad = bearing_rad + uniform(-0.5, 0.5);  // within 29 deg of facing
+    const Pose2 T_world_building(c.x(), c.y(), heading_rad);
+    const double hx = 0.5 * d, hy = 0.5 * w;
+    const std::vector<Eigen::Vector2d> box = {
+        T_world_building * Eigen::Vector2d(-hx, -hy), T_world_building * Eigen::Vector2d(hx, -hy),
+        T_world_building * Eigen::Vector2d(hx, hy), T_world_building * Eigen::Vector2d(-hx, hy)};
+    const double nearest_m = detail::PolygonDistance(Eigen::Vector2d::Zero(), box);
+    const double radius_m = std::hypot(hx, hy);
+    if (nearest_m < params.min_building_distance_m ||
+        nearest_m > params.max_building_distance_m || !clear(c, radius_m)) {
+      continue;
+    }
+    placed.emplace_back(c, radius_m);
+    world.AddObstacle(box);
+    ++built;
+  }
+  // Trunks and poles: outside the pose area (and gap_m from it), within the clutter radius.
+  const auto scatter = [&](int count, const auto& radius, int sides) {
+    for (int attempt = 0, done = 0; done < count && attempt < 100 * count; ++attempt) {
+      const double r_m = radius();
+      const double x = uniform(-params.clutter_radius_m, params.clutter_radius_m);
+      const double y = uniform(-params.clutter_radius_m, params.clutter_radius_m);
+      const Eigen::Vector2d c(x, y);
+      if (c.norm() > params.clutter_radius_m) continue;
+      if (c.cwiseAbs().maxCoeff() < h + params.gap_m + r_m || !clear(c, r_m)) continue;
+      placed.emplace_back(c, r_m);
+      const double heading_rad = uniform(0.0, 2.0 * kPi / sides);
+      world.AddObstacle(detail::RegularPolygon(c, r_m, sides, heading_rad));
+      ++done;
+    }
+  };
+  scatter(params.num_trees,
+          [&] { return uniform(params.min_trunk_radius_m, params.max_trunk_radius_m); }, 8);
+  scatter(params.num_poles, [&] { return params.pole_size_m / std::sqrt(2.0); }, 4);
   return world;
 }
 
