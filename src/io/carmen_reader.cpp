@@ -298,8 +298,19 @@ bool CarmenReader::ParseLine(Scan& scan) {
 }
 
 // FLASER n r_1..r_n x y theta odom_x odom_y odom_theta ipc_timestamp hostname logger_timestamp
-// Beams run counter-clockwise from -90 deg: angle_i = -pi/2 + i*pi/(n-1). The laser pose fields
-// are not a reliable mounting, so T_robot_sensor stays identity.
+// Beams run counter-clockwise from -90 deg at FlaserIncrement(n). The laser pose fields are not a
+// reliable mounting, so T_robot_sensor stays identity.
+// The beam spacing of a FLASER/RLASER line of n readings, as CARMEN's own tools take it
+// (carmen_laser_get_fov / carmen_laser_get_angle_increment, also GMapping's reader): a SICK
+// scanner gives 181 beams at 1 deg or 361 at 0.5 deg over 180 deg; a line of 180 or 360 readings
+// is such a scan with its last beam dropped, so it keeps the 1 / 0.5 deg spacing and covers
+// -90 .. +89 / +89.5 deg, not 180 deg. Any other count covers 180 deg: pi / (n - 1).
+double FlaserIncrement(std::size_t n) {
+  if (n == 180) return kPi / 180.0;
+  if (n == 360) return kPi / 360.0;
+  return n > 1 ? kPi / static_cast<double>(n - 1) : kPi;  // 0: empty
+}
+
 bool CarmenReader::ParseFlaser(Scan& scan) {
   static const char* const kTail[] = {"x",      "y",          "theta",        "odom_x",
                                       "odom_y", "odom_theta", "ipc_timestamp"};
@@ -324,7 +335,7 @@ bool CarmenReader::ParseFlaser(Scan& scan) {
   sensor.max_range_m = name == "RLASER" ? rear_max_range_m_ : front_max_range_m_;
   sensor.min_range_m = 0.0;
   sensor.range_noise_m = kNotStatedRangeNoiseM;
-  const double increment = count > 1 ? kPi / static_cast<double>(count - 1) : kPi;  // 0: empty
+  const double increment = FlaserIncrement(count);
   sensor.angular_resolution_rad = increment;
   FillUniformScan(-kPi / 2.0, increment, sensor, ranges_, scan);
   scan.stamp_s = tail[6];
