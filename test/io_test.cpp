@@ -550,6 +550,27 @@ TEST_F(IoFileTest, SpecialReadingsAreClassifiedNotCorrupt) {
   EXPECT_NEAR(scan.angles_rad[1] - scan.angles_rad[0], kPi / 9, 1e-12);
 }
 
+TEST_F(IoFileTest, FlaserOf180Or360ReadingsKeepsCarmensSpacing) {
+  // CARMEN (carmen_laser_get_angle_increment) and GMapping read 180 / 360 readings as a 181 /
+  // 361-beam SICK scan without its last beam: 1 / 0.5 deg from -90 deg; other counts cover 180.
+  struct Case {
+    std::size_t n;
+    double increment_rad;
+  };
+  for (const Case c : {Case{180, kPi / 180}, Case{360, kPi / 360}, Case{181, kPi / 180},
+                       Case{361, kPi / 360}, Case{100, kPi / 99}}) {
+    const std::vector<std::string> readings(c.n, "2.5");
+    const Contents log = ReadAll(Write("n.log", Flaser(readings, "1")));
+    ASSERT_EQ(log.scans.size(), 1u) << c.n;
+    const Scan& scan = log.scans[0];
+    EXPECT_NEAR(scan.angles_rad.front(), -kPi / 2, 1e-12) << c.n;
+    EXPECT_NEAR(scan.angles_rad[1] - scan.angles_rad[0], c.increment_rad, 1e-12) << c.n;
+    EXPECT_NEAR(scan.sensor.angular_resolution_rad, c.increment_rad, 1e-12) << c.n;
+    EXPECT_NEAR(scan.angles_rad.back(), -kPi / 2 + static_cast<double>(c.n - 1) * c.increment_rad,
+                1e-12) << c.n;
+  }
+}
+
 TEST_F(IoFileTest, LaserMaxRangeParamsApplyToLaterScans) {
   const std::string text = Flaser({"12", "85"}, "1") +
                            "PARAM robot_front_laser_max 10 host 0\n" +
