@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "navmap/geometry/line_fit.hpp"
+#include "navmap/sim/fit_precision.hpp"
 #include "navmap/sim/line_metrics.hpp"
 #include "navmap/sim/simulator.hpp"
 #include "navmap/sim/world.hpp"
@@ -706,6 +708,66 @@ TEST(LineMetrics, ValidateNamesEachBrokenField) {
     EXPECT_NE(std::string(e.what()).find("LineMatchParams.min_overlap_fraction = 1.5"),
               std::string::npos)
         << e.what();
+  }
+}
+
+TEST(LineMetrics, NoiseAwareExpectationNeedsTheExpectedFlags) {
+  LineMatchParams p;
+  p.expectation = Expectation::kNoiseAware;
+  const VisibleWall truth = Portion({4, -2}, {4, 2});
+  try {
+    (void)MatchLines({}, {truth}, p);
+    FAIL() << "no exception";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("kNoiseAware needs the expected flags"),
+              std::string::npos)
+        << e.what();
+  }
+  try {
+    (void)MatchLines({}, {truth}, std::vector<bool>{}, p);
+    FAIL() << "no exception";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("0 expected flags for 1 portions"), std::string::npos)
+        << e.what();
+  }
+}
+
+// The predicted errors of a portion's least-squares line against the root mean square of the
+// fits of its own valid beams over 300 noise draws (5 cm range noise), for the portions with at
+// least 20 beams in one scan of each of the three worlds whose predicted angle error is within
+// the metric's 2 deg gate (where the expectation is decided; beyond it the small-error
+// expansion fails: measured 1.15-1.25 at a predicted 2.3 deg). Measured: 0.92 to 1.14.
+TEST(FitPrecision, AgreesWithTheSpreadOfRepeatedFits) {
+  const SimSensorParams sensor = SickPls();
+  const Simulator sim(sensor);
+  for (const World& world : {RoomWithBoxesWorld(), LShapedOfficeWorld(), LongCorridorWorld()}) {
+    const Pose2 pose = SampleFreePoses(world, 1, 3)[0];
+    const SimulatedScan first = sim.Simulate(world, pose, 1);
+    for (std::size_t k = 0; k < first.visible_walls.size(); ++k) {
+      const VisibleWall& v = first.visible_walls[k];
+      if (v.num_valid_beams < 20) continue;
+      const FitPrecision predicted = PredictFitPrecision(first, v, sensor);
+      if (predicted.sigma_alpha_rad > LineMatchParams{}.max_angle_error_rad) continue;
+      double sum_a2 = 0.0, sum_r2 = 0.0;
+      constexpr int kDraws = 300;
+      for (int draw = 0; draw < kDraws; ++draw) {
+        const SimulatedScan s = sim.Simulate(world, pose, 100 + static_cast<std::uint64_t>(draw));
+        std::vector<Eigen::Vector2d> pts;
+        for (int i = v.first_beam; i <= v.last_beam; ++i) {
+          const auto b = static_cast<std::size_t>(i);
+          if (s.scan.valid(b) && s.truth[b].echo) pts.push_back(s.scan.Point(b));
+        }
+        Line line = LineMoments::Of(pts.data(), static_cast<long>(pts.size())).Fit();
+        if (line.normal().dot(v.line.normal()) < 0.0) line = line.Flipped();
+        const double da = WrapAngle(line.alpha() - v.line.alpha());
+        const double dr = line.rho() - v.line.rho();
+        sum_a2 += da * da;
+        sum_r2 += dr * dr;
+      }
+      SCOPED_TRACE("portion of " + std::to_string(v.num_valid_beams) + " beams");
+      EXPECT_NEAR(std::sqrt(sum_a2 / kDraws) / predicted.sigma_alpha_rad, 1.0, 0.2);
+      EXPECT_NEAR(std::sqrt(sum_r2 / kDraws) / predicted.sigma_rho_m, 1.0, 0.2);
+    }
   }
 }
 

@@ -7,6 +7,13 @@
 /// different wall, the two must also overlap along the line. Assignment is one-to-one and
 /// greedy, best match first. Precision = TP / (TP + FP), recall (true-positive rate) =
 /// TP / (TP + FN).
+///
+/// Which portions are expected (a miss is a false negative; a detection mostly on a portion
+/// not expected is ignored, not a false positive) is LineMatchParams::expectation: kFixed, the
+/// portions with enough valid beams and length; or kNoiseAware, those of them that an ideal
+/// least-squares fit of their own valid beams would find within the gates: predicted standard
+/// errors (fit_precision.hpp) within half the gates, so the ideal fit lands inside at about
+/// 2 sigma. Under kFixed even a perfect segmentation misses the portions the range noise hides.
 
 #include <algorithm>
 #include <cmath>
@@ -17,9 +24,16 @@
 
 #include "navmap/error.hpp"
 #include "navmap/segmentation/segment.hpp"
+#include "navmap/sim/fit_precision.hpp"
 #include "navmap/sim/simulator.hpp"
 
 namespace navmap::sim {
+
+/// Which ground-truth portions a segmentation is expected to find (see the file comment).
+enum class Expectation {
+  kFixed,       ///< enough valid beams (min_points) and length (min_length_m)
+  kNoiseAware,  ///< kFixed, and the ideal fit's predicted errors within half the gates
+};
 
 /// When a detection matches a ground-truth portion, and which portions are expected.
 struct LineMatchParams {
@@ -31,6 +45,9 @@ struct LineMatchParams {
   int min_points = 8;
   /// Portions shorter than this are not expected [m], >= 0.
   double min_length_m = 0.3;
+  /// kNoiseAware needs the scan and the sensor: MatchLines with the expected flags of
+  /// ExpectedPortions; the MatchLines that takes only the portions rejects it.
+  Expectation expectation = Expectation::kFixed;
 
   [[nodiscard]] std::vector<Violation> Validate() const {
     std::vector<Violation> out;
@@ -47,9 +64,17 @@ struct LineMatchParams {
     return out;
   }
 
-  /// Whether a ground-truth portion counts as expected (a miss of it is a false negative).
+  /// Whether a ground-truth portion counts as expected under kFixed (a miss of it is a false
+  /// negative).
   [[nodiscard]] bool Expected(const VisibleWall& truth) const {
     return truth.num_valid_beams >= min_points && truth.length() >= min_length_m;
+  }
+  /// Whether it counts as expected under `expectation`, given its ideal fit's precision.
+  [[nodiscard]] bool Expected(const VisibleWall& truth, const FitPrecision& fit) const {
+    if (!Expected(truth)) return false;
+    if (expectation == Expectation::kFixed) return true;
+    return fit.sigma_alpha_rad <= 0.5 * max_angle_error_rad &&
+           fit.sigma_rho_m <= 0.5 * max_rho_error_m;
   }
 };
 
@@ -150,10 +175,11 @@ inline bool MatchPair(const Segment& detection, const VisibleWall& truth,
 }
 /// True when over half of the detection's beams lie on one portion that is not expected.
 inline bool MostlyOnSmallPortion(const Segment& detection, const std::vector<VisibleWall>& truth,
-                                 const LineMatchParams& params) {
+                                 const std::vector<bool>& expected) {
   const int beams = detection.last_beam - detection.first_beam + 1;
-  for (const VisibleWall& t : truth) {
-    if (params.Expected(t)) continue;
+  for (std::size_t k = 0; k < truth.size(); ++k) {
+    if (expected[k]) continue;
+    const VisibleWall& t = truth[k];
     const int overlap = std::min(t.last_beam, detection.last_beam) -
                         std::max(t.first_beam, detection.first_beam) + 1;
     if (2 * overlap > beams) return true;
@@ -168,11 +194,17 @@ inline bool MostlyOnSmallPortion(const Segment& detection, const std::vector<Vis
 /// (angle error / max)^2 + (rho error / max)^2, ties by index), each detection and each portion
 /// at most once. A detection taken by an expected portion is a TP, by a portion below the
 /// limits ignored; the detections left are FPs, the expected portions left FNs.
-/// Throws InvalidArgument for invalid params.
+/// `expected[t]` tells whether portion t is expected (ExpectedPortions).
+/// Throws InvalidArgument for invalid params or flags not one per portion.
 inline LineMatchResult MatchLines(const std::vector<Segment>& detections,
                                   const std::vector<VisibleWall>& truth,
-                                  const LineMatchParams& params = {}) {
+                                  const std::vector<bool>& expected,
+                                  const LineMatchParams& params) {
   ThrowIfInvalid(params.Validate());
+  if (expected.size() != truth.size()) {
+    throw InvalidArgument("MatchLines: " + std::to_string(expected.size()) +
+                          " expected flags for " + std::to_string(truth.size()) + " portions");
+  }
   std::vector<std::pair<double, LineMatch>> candidates;
   for (std::size_t d = 0; d < detections.size(); ++d) {
     for (std::size_t t = 0; t < truth.size(); ++t) {
@@ -180,7 +212,7 @@ inline LineMatchResult MatchLines(const std::vector<Segment>& detections,
       if (!detail::MatchPair(detections[d], truth[t], params, m)) continue;
       m.detection = static_cast<int>(d);
       m.truth = static_cast<int>(t);
-      m.expected = params.Expected(truth[t]);
+      m.expected = expected[t];
       const double ea = m.angle_error_rad / params.max_angle_error_rad;
       const double er = m.rho_error_m / params.max_rho_error_m;
       candidates.emplace_back(ea * ea + er * er, m);
@@ -210,16 +242,45 @@ inline LineMatchResult MatchLines(const std::vector<Segment>& detections,
   // the segmenter either (it is counted as ignored).
   for (std::size_t d = 0; d < detections.size(); ++d) {
     if (detection_used[d]) continue;
-    if (detail::MostlyOnSmallPortion(detections[d], truth, params)) {
+    if (detail::MostlyOnSmallPortion(detections[d], truth, expected)) {
       ++result.ignored;
     } else {
       ++result.false_positives;
     }
   }
   for (std::size_t t = 0; t < truth.size(); ++t) {
-    if (!truth_used[t] && params.Expected(truth[t])) ++result.false_negatives;
+    if (!truth_used[t] && expected[t]) ++result.false_negatives;
   }
   return result;
+}
+
+/// MatchLines with the portions expected under kFixed (params.expectation must be kFixed: the
+/// noise-aware expectation needs the scan, see ExpectedPortions).
+inline LineMatchResult MatchLines(const std::vector<Segment>& detections,
+                                  const std::vector<VisibleWall>& truth,
+                                  const LineMatchParams& params = {}) {
+  if (params.expectation != Expectation::kFixed) {
+    throw InvalidArgument(
+        "MatchLines: LineMatchParams.expectation kNoiseAware needs the expected flags of "
+        "ExpectedPortions");
+  }
+  std::vector<bool> expected(truth.size());
+  for (std::size_t t = 0; t < truth.size(); ++t) expected[t] = params.Expected(truth[t]);
+  return MatchLines(detections, truth, expected, params);
+}
+
+/// Whether each visible portion of `s` is expected under params.expectation, the ideal fit's
+/// precision predicted under the range noise of `sensor` (the simulator's, the truth).
+inline std::vector<bool> ExpectedPortions(const SimulatedScan& s, const SimSensorParams& sensor,
+                                          const LineMatchParams& params) {
+  std::vector<bool> expected(s.visible_walls.size());
+  for (std::size_t t = 0; t < expected.size(); ++t) {
+    const VisibleWall& v = s.visible_walls[t];
+    expected[t] = params.expectation == Expectation::kFixed
+                      ? params.Expected(v)
+                      : params.Expected(v, PredictFitPrecision(s, v, sensor));
+  }
+  return expected;
 }
 
 }  // namespace navmap::sim
