@@ -18,14 +18,16 @@ constexpr int kPosesPerWorld = 8;
 struct Case {
   sim::SimulatedScan sim;
   std::string trace;
+  bool many_dropouts = false;  ///< 15 % dropouts instead of 1 %
 };
 
-// Simulated scans of seeded random worlds, with dropouts and mixed pixels, both presets.
+// Simulated scans of seeded random worlds, with dropouts and mixed pixels, both presets; the
+// dropouts at 1 % (mostly isolated) and at 15 % (runs of them too).
 std::vector<Case> Cases() {
   std::vector<Case> cases;
-  for (int preset = 0; preset < 2; ++preset) {
-    sim::SimSensorParams sp = preset == 0 ? sim::SickPls() : sim::HokuyoUtm30lx();
-    sp.dropout_probability = 0.01;
+  for (int preset = 0; preset < 4; ++preset) {
+    sim::SimSensorParams sp = preset % 2 == 0 ? sim::SickPls() : sim::HokuyoUtm30lx();
+    sp.dropout_probability = preset < 2 ? 0.01 : 0.15;
     sp.mixed_pixel_probability = 0.5;
     const sim::Simulator simulator(sp);
     for (std::uint64_t w = 1; w <= kWorlds; ++w) {
@@ -34,8 +36,10 @@ std::vector<Case> Cases() {
       for (std::size_t k = 0; k < poses.size(); ++k) {
         const std::uint64_t seed = 1000 * w + k;
         cases.push_back({simulator.Simulate(world, poses[k], seed),
-                         sp.name + " world seed " + std::to_string(w) + " pose " +
-                             std::to_string(k) + " noise seed " + std::to_string(seed)});
+                         sp.name + " dropouts " + std::to_string(sp.dropout_probability) +
+                             " world seed " + std::to_string(w) + " pose " +
+                             std::to_string(k) + " noise seed " + std::to_string(seed),
+                         preset >= 2});
       }
     }
   }
@@ -63,18 +67,26 @@ class SegmenterProperty : public ::testing::TestWithParam<Algorithm> {};
 
 TEST_P(SegmenterProperty, EveryPointInAtMostOneSegment) {
   Segmenter seg(For(GetParam()));
+  long bridged = 0;
   for (const Case& c : AllCases()) {
     SCOPED_TRACE(c.trace);
-    const SegmentationResult r = seg.Run(c.sim.scan);
+    const Scan& scan = c.sim.scan;
+    const SegmentationResult r = seg.Run(scan);
     int prev_last = -1;
     long points = 0;
     for (const Segment& s : r.segments) {
       EXPECT_GT(s.first_beam, prev_last);
       EXPECT_LE(s.first_beam, s.last_beam);
-      EXPECT_EQ(s.num_points, s.last_beam - s.first_beam + 1);
+      // A segment starts and ends at valid beams; invalid beams inside (bridged dropouts) are
+      // not its points.
+      EXPECT_TRUE(scan.valid(static_cast<std::size_t>(s.first_beam))) << s.first_beam;
+      EXPECT_TRUE(scan.valid(static_cast<std::size_t>(s.last_beam))) << s.last_beam;
+      int valid = 0;
       for (int i = s.first_beam; i <= s.last_beam; ++i) {
-        EXPECT_TRUE(c.sim.scan.valid(static_cast<std::size_t>(i))) << "invalid beam " << i;
+        valid += scan.valid(static_cast<std::size_t>(i)) ? 1 : 0;
       }
+      EXPECT_EQ(s.num_points, valid) << "beams " << s.first_beam << ".." << s.last_beam;
+      bridged += s.last_beam - s.first_beam + 1 - valid;
       prev_last = s.last_beam;
       points += s.num_points;
     }
@@ -84,6 +96,7 @@ TEST_P(SegmenterProperty, EveryPointInAtMostOneSegment) {
                   r.diagnostics.points_trimmed + r.diagnostics.invalid_beams.total(),
               static_cast<long>(c.sim.scan.size()));
   }
+  EXPECT_GT(bridged, 0) << "no dropout bridged: the cases do not test it";
 }
 
 // True when b's segments are a's rotated by R, beam for beam.
@@ -148,38 +161,57 @@ INSTANTIATE_TEST_SUITE_P(AllAlgorithms, SegmenterProperty,
                          ::testing::Values(Algorithm::kSef, Algorithm::kLt, Algorithm::kIepf),
                          [](const auto& param_info) { return std::string(ToString(param_info.param)); });
 
-// The largest range among the beams of `s`: where its threshold is largest.
+// The largest range among the valid beams of `s`: where its threshold is largest.
 double MaxRange(const Scan& scan, const Segment& s) {
   double r_max = 0.0;
   for (int i = s.first_beam; i <= s.last_beam; ++i) {
-    r_max = std::max(r_max, scan.ranges_m[static_cast<std::size_t>(i)]);
+    const auto k = static_cast<std::size_t>(i);
+    if (scan.valid(k)) r_max = std::max(r_max, scan.ranges_m[k]);
   }
   return r_max;
 }
 
 TEST(SegmenterProperty, IepfResidualsWithinThreshold) {
-  IepfSegmenter iepf;
+  // Every point is within its threshold of its chord after the split. The boundary between two
+  // neighbours may then move by up to three points to where the two lines fit best, which can
+  // give an outlier at a corner to the nearer of two lines it fits neither, and the refit moves
+  // the line: the bound is the threshold plus a fifth (measured worst here: 1.11 T, a 3.9-sigma
+  // outlier next to a corner). With 15 % dropouts bridged, segments are longer, and one end of
+  // a 5 cm-sigma wall at 1 m took a run of same-side noise: 1.30 T, so 1.35 T there.
+  // The paper's fixed tests (noise_alpha = 0): the statistical ones raise T with n.
+  IepfParams fixed;
+  fixed.noise_alpha = 0.0;
+  IepfSegmenter iepf(fixed);
   const RangeThreshold& t = iepf.params().distance;
+  long within = 0, segments = 0;
   for (const Case& c : AllCases()) {
     SCOPED_TRACE(c.trace);
+    const double bound = c.many_dropouts ? 1.35 : 1.2;
     for (const Segment& s : iepf.Run(c.sim.scan).segments) {
-      const double r_max = MaxRange(c.sim.scan, s);
-      EXPECT_LE(s.max_residual_m, t.At(r_max, c.sim.scan.sensor.range_noise_m)) << "beams " << s.first_beam << ".." << s.last_beam;
+      // The split threshold of a range of n points is raised to the Bonferroni level z(n).
+      const double limit = t.At(MaxRange(c.sim.scan, s), c.sim.scan.sensor.range_noise_m) *
+                           iepf.params().NoiseScale(t, s.num_points);
+      EXPECT_LE(s.max_residual_m, bound * limit) << "beams " << s.first_beam << ".." << s.last_beam;
       EXPECT_LE(s.mean_residual_m, s.max_residual_m);
+      within += s.max_residual_m <= limit ? 1 : 0;
+      ++segments;
     }
   }
+  EXPECT_GE(within, segments - segments / 100) << within << " of " << segments << " within T";
 }
 
 TEST(SegmenterProperty, LtResidualsNearThreshold) {
   // LT tests each point against the line fitted before it; the final refit of all points may
-  // move the line, so the bound is the threshold plus a quarter (measured worst here: 1.15-1.2 T).
+  // move the line, so the bound is the threshold plus a quarter (measured worst here: 1.15-1.2 T;
+  // with 15 % dropouts bridged, 1.30 T at the end of a 5 cm-sigma wall at 1 m: 1.35 T there).
   LtSegmenter lt;
   const RangeThreshold& t = lt.params().distance;
   for (const Case& c : AllCases()) {
     SCOPED_TRACE(c.trace);
+    const double bound = c.many_dropouts ? 1.35 : 1.25;
     for (const Segment& s : lt.Run(c.sim.scan).segments) {
       const double r_max = MaxRange(c.sim.scan, s);
-      EXPECT_LE(s.max_residual_m, 1.25 * t.At(r_max, c.sim.scan.sensor.range_noise_m))
+      EXPECT_LE(s.max_residual_m, bound * t.At(r_max, c.sim.scan.sensor.range_noise_m))
           << "beams " << s.first_beam << ".." << s.last_beam;
     }
   }

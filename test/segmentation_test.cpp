@@ -4,6 +4,9 @@
 
 #include <cmath>
 #include <limits>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "navmap/segmentation/segmenter.hpp"
 #include "support/scans.hpp"
@@ -81,29 +84,207 @@ TEST(Segmenters, SefThresholdGrowsWithRange) {
   EXPECT_EQ(sef.Run(Scan::FromUniform(0.0, 0.01, far, sm)).segments.size(), 1u);
 }
 
-TEST(Segmenters, InvalidBeamsEndSegmentsAndAreCounted) {
+// The box with dropouts on its front wall (x = 3): isolated beams at 150, 170 and 200, and a
+// run of four at 180..183, one of each kind.
+Scan BoxWithDropouts() {
+  Scan scan = BoxScan();
+  scan.ranges_m[150] = std::numeric_limits<double>::quiet_NaN();
+  scan.ranges_m[170] = 0.0;
+  scan.ranges_m[180] = std::numeric_limits<double>::quiet_NaN();
+  scan.ranges_m[181] = 0.0;
+  scan.ranges_m[182] = 80.0;  // beyond max range: no return
+  scan.ranges_m[183] = std::numeric_limits<double>::infinity();
+  scan.ranges_m[200] = -1.0;
+  scan.Classify();
+  return scan;
+}
+constexpr int kDropouts[] = {150, 170, 180, 181, 182, 183, 200};
+
+bool Contains(const Segment& s, int beam) { return s.first_beam <= beam && beam <= s.last_beam; }
+
+// Valid beams of `scan` in [s.first_beam, s.last_beam].
+int ValidBeams(const Scan& scan, const Segment& s) {
+  int n = 0;
+  for (int i = s.first_beam; i <= s.last_beam; ++i) n += scan.valid(static_cast<std::size_t>(i)) ? 1 : 0;
+  return n;
+}
+
+// Every beam is in a segment, trimmed, dropped or invalid; segments count valid beams only.
+void ExpectEveryBeamCounted(const Scan& scan, const SegmentationResult& r) {
+  const SegmentationDiagnostics& d = r.diagnostics;
+  EXPECT_EQ(d.beams, static_cast<long>(scan.size()));
+  EXPECT_EQ(d.points_in_segments + d.points_dropped + d.points_trimmed + d.invalid_beams.total(),
+            d.beams);
+  long points = 0;
+  for (const Segment& s : r.segments) {
+    EXPECT_TRUE(scan.valid(static_cast<std::size_t>(s.first_beam))) << s.first_beam;
+    EXPECT_TRUE(scan.valid(static_cast<std::size_t>(s.last_beam))) << s.last_beam;
+    EXPECT_EQ(s.num_points, ValidBeams(scan, s)) << s.first_beam << ".." << s.last_beam;
+    points += s.num_points;
+  }
+  EXPECT_EQ(points, d.points_in_segments);
+}
+
+TEST(Segmenters, DropoutsOnAWallAreBridgedAndCounted) {
+  const Scan scan = BoxWithDropouts();
   for (Algorithm a : {Algorithm::kSef, Algorithm::kLt, Algorithm::kIepf}) {
     SCOPED_TRACE(ToString(a));
-    Scan scan = BoxScan();
-    scan.ranges_m[180] = std::numeric_limits<double>::quiet_NaN();
-    scan.ranges_m[181] = 0.0;
-    scan.ranges_m[182] = 80.0;  // beyond max range
-    scan.ranges_m[183] = std::numeric_limits<double>::infinity();
-    scan.Classify();
     Segmenter seg(For(a));
     const SegmentationResult r = seg.Run(scan);
-    EXPECT_EQ(r.diagnostics.invalid_beams.not_finite, 2);
-    EXPECT_EQ(r.diagnostics.invalid_beams.non_positive, 1);
+    EXPECT_EQ(r.diagnostics.invalid_beams.not_finite, 3);
+    EXPECT_EQ(r.diagnostics.invalid_beams.non_positive, 3);
     EXPECT_EQ(r.diagnostics.invalid_beams.max_range, 1);
-    for (const Segment& s : r.segments) {
-      EXPECT_FALSE(s.first_beam <= 180 && s.last_beam >= 180) << s.first_beam << ".." << s.last_beam;
-      EXPECT_FALSE(s.first_beam <= 183 && s.last_beam >= 183);
+    ExpectEveryBeamCounted(scan, r);
+    if (a == Algorithm::kSef) {
+      // No range jump in the box and the dropouts bridged: one run, as without them.
+      ASSERT_EQ(r.segments.size(), 1u);
+      for (int beam : kDropouts) EXPECT_TRUE(Contains(r.segments[0], beam)) << beam;
+      continue;
     }
-    // The front wall is cut in two around the invalid beams.
-    int front = 0;
-    for (const Segment& s : r.segments) front += std::abs(s.line.rho() - 3.0) < 0.01 ? 1 : 0;
-    EXPECT_EQ(front, a == Algorithm::kSef ? 0 : 2);
+    // The three walls as without the dropouts; the front wall is one segment across them all.
+    ASSERT_EQ(r.segments.size(), 3u);
+    const Segment& front = r.segments[1];
+    EXPECT_NEAR(front.line.rho(), 3.0, a == Algorithm::kIepf ? 1e-9 : 3e-3);
+    for (int beam : kDropouts) EXPECT_TRUE(Contains(front, beam)) << beam;
+    EXPECT_EQ(front.num_points, front.last_beam - front.first_beam + 1 - 7);
+    // No invalid beam entered the fit or the residuals (LT's front wall has corner points).
+    if (a == Algorithm::kIepf) {
+      EXPECT_LT(front.max_residual_m, 1e-9);
+    }
   }
+}
+
+TEST(Segmenters, WithTheBreakpointRuleOffDropoutsEndSegments) {
+  const Scan scan = BoxWithDropouts();
+  for (Algorithm a : {Algorithm::kSef, Algorithm::kLt, Algorithm::kIepf}) {
+    SCOPED_TRACE(ToString(a));
+    SegmenterParams p = For(a);
+    p.sef.breakpoint.enabled = p.lt.breakpoint.enabled = p.iepf.breakpoint.enabled = false;
+    Segmenter seg(p);
+    const SegmentationResult r = seg.Run(scan);
+    ExpectEveryBeamCounted(scan, r);
+    for (const Segment& s : r.segments) {
+      for (int beam : kDropouts) EXPECT_FALSE(Contains(s, beam)) << s.first_beam << ".." << s.last_beam;
+    }
+    // The front wall (SEF: the whole box) is cut in pieces around the invalid beams.
+    EXPECT_GE(r.segments.size(), a == Algorithm::kSef ? 4u : 6u);
+  }
+}
+
+TEST(Segmenters, ADepthGapAcrossDropoutsStillBreaks) {
+  // Invalid beams 180..182 between the front wall at x = 3 and, from beam 183 on, a wall
+  // behind it: 3 m behind (the gap exceeds the breakpoint bound over the 2 deg), or 0.5 m
+  // behind (within the bound: then each segmenter's own rule must break it).
+  for (double behind_m : {3.0, 0.5}) {
+    Scan scan = BoxScan();
+    for (int i = 183; i <= 247; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      scan.ranges_m[k] = (3.0 + behind_m) / std::cos(scan.angles_rad[k]);
+    }
+    for (int i = 180; i <= 182; ++i) scan.ranges_m[static_cast<std::size_t>(i)] = std::nan("");
+    scan.Classify();
+    for (Algorithm a : {Algorithm::kSef, Algorithm::kLt, Algorithm::kIepf}) {
+      SCOPED_TRACE(std::string(ToString(a)) + ", " + std::to_string(behind_m) + " m behind");
+      Segmenter seg(For(a));
+      const SegmentationResult r = seg.Run(scan);
+      ExpectEveryBeamCounted(scan, r);
+      for (const Segment& s : r.segments) {
+        EXPECT_FALSE(Contains(s, 179) && Contains(s, 183)) << s.first_beam << ".." << s.last_beam;
+      }
+    }
+    SefParams ba;
+    ba.rule = JumpRule::kBorgesAldon;
+    SefSegmenter sef_ba(ba);
+    const SegmentationResult r = sef_ba.Run(scan);
+    bool joined = false;
+    for (const Segment& s : r.segments) joined |= Contains(s, 179) && Contains(s, 183);
+    // SEF with the Borges-Aldon rule has no other test: it bridges what the bound allows.
+    EXPECT_EQ(joined, behind_m < 1.0);
+  }
+}
+
+TEST(Segmenters, ADropoutAsWideAsLambdaBreaks) {
+  // Collinear points across the gap: 17 invalid beams (9 deg between the valid neighbours) are
+  // bridged, 25 (13 deg, beyond lambda = 10 deg) end the segment whatever the points.
+  for (int dropped : {17, 25}) {
+    Scan scan = BoxScan();
+    for (int i = 150; i < 150 + dropped; ++i) scan.ranges_m[static_cast<std::size_t>(i)] = 0.0;
+    scan.Classify();
+    for (Algorithm a : {Algorithm::kSef, Algorithm::kLt, Algorithm::kIepf}) {
+      SCOPED_TRACE(std::string(ToString(a)) + ", " + std::to_string(dropped) + " invalid beams");
+      Segmenter seg(For(a));
+      const SegmentationResult r = seg.Run(scan);
+      ExpectEveryBeamCounted(scan, r);
+      bool joined = false;
+      for (const Segment& s : r.segments) joined |= Contains(s, 149) && Contains(s, 150 + dropped);
+      EXPECT_EQ(joined, dropped == 17);
+    }
+  }
+}
+
+template <class Seg>
+std::vector<std::pair<int, Segment>> Stream(Seg& seg, const Scan& scan) {
+  std::vector<std::pair<int, Segment>> out;  // (beam pushed when it came, segment)
+  seg.Begin(scan.sensor);
+  for (std::size_t i = 0; i < scan.size(); ++i) {
+    if (auto s = seg.Push(scan.ranges_m[i], scan.angles_rad[i])) out.emplace_back(static_cast<int>(i), *s);
+  }
+  if (auto s = seg.End()) out.emplace_back(static_cast<int>(scan.size()), *s);
+  return out;
+}
+
+template <class Seg>
+void ExpectStreamEqualsBatch(Seg& seg, const Scan& scan) {
+  const SegmentationResult batch = seg.Run(scan);
+  const auto streamed = Stream(seg, scan);
+  ASSERT_EQ(streamed.size(), batch.segments.size());
+  for (std::size_t k = 0; k < streamed.size(); ++k) {
+    const Segment& s = streamed[k].second;
+    EXPECT_EQ(s.first_beam, batch.segments[k].first_beam);
+    EXPECT_EQ(s.last_beam, batch.segments[k].last_beam);
+    EXPECT_EQ(s.num_points, batch.segments[k].num_points);
+    EXPECT_EQ(s.start, batch.segments[k].start);
+    EXPECT_EQ(s.end, batch.segments[k].end);
+    EXPECT_EQ(s.covariance, batch.segments[k].covariance);
+  }
+  const SegmentationDiagnostics& d = seg.stream_diagnostics();
+  EXPECT_EQ(d.beams, batch.diagnostics.beams);
+  EXPECT_EQ(d.points_in_segments, batch.diagnostics.points_in_segments);
+  EXPECT_EQ(d.points_dropped, batch.diagnostics.points_dropped);
+  EXPECT_EQ(d.points_trimmed, batch.diagnostics.points_trimmed);
+  EXPECT_EQ(d.invalid_beams.total(), batch.diagnostics.invalid_beams.total());
+}
+
+TEST(Segmenters, StreamingBridgesDropoutsAsTheBatchDoes) {
+  Scan wide = BoxScan();  // a dropout too wide to bridge: 25 beams from 150
+  for (int i = 150; i < 175; ++i) wide.ranges_m[static_cast<std::size_t>(i)] = 0.0;
+  wide.Classify();
+  for (const Scan& scan : {BoxWithDropouts(), wide}) {
+    LtSegmenter lt;
+    ExpectStreamEqualsBatch(lt, scan);
+    SefSegmenter sef;
+    ExpectStreamEqualsBatch(sef, scan);
+    SefParams ba;
+    ba.rule = JumpRule::kBorgesAldon;
+    SefSegmenter sef_ba(ba);
+    ExpectStreamEqualsBatch(sef_ba, scan);
+  }
+  // An isolated dropout does not close the front wall; the wide one closes it as soon as no
+  // later beam could bridge it (19 beams after the last point, at 0.5 deg: lambda = 10 deg),
+  // before the next valid beam arrives.
+  LtSegmenter lt;
+  for (const auto& [pushed, s] : Stream(lt, BoxWithDropouts())) {
+    EXPECT_GT(pushed, s.last_beam);
+    EXPECT_FALSE(s.last_beam >= 149 && s.last_beam < 200) << s.first_beam << ".." << s.last_beam;
+  }
+  bool closed_early = false;
+  for (const auto& [pushed, s] : Stream(lt, wide)) {
+    if (s.last_beam == 149) {
+      EXPECT_EQ(pushed, 149 + 19);
+      closed_early = true;
+    }
+  }
+  EXPECT_TRUE(closed_early);
 }
 
 TEST(Segmenters, EmptyAndAllInvalidScansGiveNoSegments) {
@@ -196,8 +377,16 @@ TEST(Params, ValidateNamesEveryBrokenField) {
   IepfParams iepf;
   iepf.merge_distance.base_m = -0.1;
   iepf.post.min_length_m = -1.0;
+  iepf.noise_alpha = 1.0;
   EXPECT_THROW(IepfSegmenter{iepf}, InvalidArgument);
-  EXPECT_EQ(iepf.Validate().size(), 2u);
+  EXPECT_EQ(iepf.Validate().size(), 3u);
+  try {
+    IepfSegmenter{iepf};
+  } catch (const InvalidArgument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("IepfParams.noise_alpha = 1: must be in [0, 1)"), std::string::npos)
+        << what;
+  }
   EXPECT_TRUE(IepfParams{}.Validate().empty());
   EXPECT_TRUE(SefParams{}.Validate().empty());
   EXPECT_TRUE(LtParams{}.Validate().empty());

@@ -29,6 +29,7 @@ class ConfigKeys {
     Add("segmenter.iepf.distance.noise_sigmas", s.iepf.distance.noise_sigmas);
     Add("segmenter.iepf.merge_distance.base_m", s.iepf.merge_distance.base_m);
     Add("segmenter.iepf.merge_distance.per_range", s.iepf.merge_distance.per_range);
+    Add("segmenter.iepf.noise_alpha", s.iepf.noise_alpha);
     Add("segmenter.iepf.post.min_points", s.iepf.post.min_points);
     Add("segmenter.iepf.post.min_length_m", s.iepf.post.min_length_m);
     Add("segmenter.lt.distance.base_m", s.lt.distance.base_m);

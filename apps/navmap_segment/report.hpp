@@ -29,7 +29,8 @@ inline void PrintSummary(FILE* f, const Options& opt, const navmap::Segmentation
   const auto& ib = d.invalid_beams;
   std::fprintf(f,
                "beams: %ld, invalid %ld (no return/max range %ld, NaN/inf %ld, <= 0 %ld, below "
-               "min range %ld); each ends a segment\n",
+               "min range %ld); a run of them ends a segment only across a gap beyond the "
+               "Borges-Aldon bound\n",
                d.beams, ib.total(), ib.max_range, ib.not_finite, ib.non_positive, ib.below_min);
   std::fprintf(f,
                "segments: %ld kept of %ld candidates; dropped %ld with too few points and %ld too "
@@ -78,6 +79,7 @@ inline void PrintConfig(FILE* f, const Options& opt) {
       PrintThreshold(f, "distance", p.iepf.distance);
       std::fprintf(f, "  merge: %d\n", p.iepf.merge ? 1 : 0);
       PrintThreshold(f, "merge_distance", p.iepf.merge_distance);
+      std::fprintf(f, "  noise_alpha: %.6g\n", p.iepf.noise_alpha);
       PrintBreakpoint(f, p.iepf.breakpoint);
       PrintPost(f, p.iepf.post);
       break;

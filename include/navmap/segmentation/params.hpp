@@ -23,6 +23,24 @@ inline void Check(std::vector<Violation>& out, bool ok, const std::string& field
                   const char* rule) {
   if (!ok || std::isnan(value)) out.push_back({field, Num(value), rule});
 }
+/// z with P(|X| > z) = p for X ~ N(0, 1), p in (0, 1): the root of erfc(z / sqrt 2) = p, found
+/// by bisection (erfc is monotone; 100 halvings of [0, 40] reach double precision).
+inline double TwoSidedNormalQuantile(double p) {
+  double lo = 0.0, hi = 40.0;
+  for (int i = 0; i < 100; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (std::erfc(mid * 0.70710678118654752) > p ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+/// The upper 1 - alpha quantile of the chi-square distribution with k >= 1 degrees of freedom,
+/// by the Wilson-Hilferty cube-root approximation (relative error < 1 % from k = 3 on, a few %
+/// at k = 1, 2): k (1 - 2 / (9k) + z sqrt(2 / (9k)))^3, z the one-sided normal quantile at alpha.
+inline double ChiSquareQuantile(double k, double alpha) {
+  const double z = TwoSidedNormalQuantile(2.0 * alpha), c = 2.0 / (9.0 * k);
+  const double w = 1.0 - c + z * std::sqrt(c);
+  return k * w * w * w;
+}
 }  // namespace detail
 
 /// A threshold that grows linearly with the range of the point (the paper's improvement),
@@ -59,14 +77,17 @@ struct ScanThreshold {
   }
 };
 
-/// Borges & Aldon's adaptive breakpoint detector: successive points p_{n-1}, p_n belong to
-/// different segments when |p_n - p_{n-1}| > r_{n-1} sin(dphi) / sin(lambda - dphi) + 3 sigma_r.
+/// Borges & Aldon's adaptive breakpoint detector: successive points p_a, p_b belong to
+/// different segments when |p_b - p_a| > r_a sin(dphi) / sin(lambda - dphi) + 3 sigma_r, with
+/// dphi the angle between their beams, and always when dphi >= lambda. Between neighbouring
+/// beams dphi is the beam spacing; across invalid beams (a dropout, no return) it is the whole
+/// angular gap, so a dropout ends a segment only where the gap is too wide (GapBound).
 struct BreakpointParams {
-  bool enabled = true;               ///< apply the rule at all
+  bool enabled = true;  ///< apply the rule at all; off: invalid beams always end a segment
   double lambda_rad = 10.0 * 3.14159265358979323846 / 180.0;  ///< worst incidence angle, (dphi, pi/2]
   double sigma_m = 0.0;              ///< range noise [m]; 0 takes the scan's SensorModel::range_noise_m
 
-  /// The largest gap allowed after a point at range r with beam spacing dphi.
+  /// The largest gap allowed after a point at range r, for beams dphi apart (dphi < lambda).
   [[nodiscard]] double MaxGap(double range_m, double dphi_rad, double sensor_sigma_m) const {
     const double sigma = sigma_m > 0.0 ? sigma_m : sensor_sigma_m;
     return range_m * std::sin(dphi_rad) / std::sin(lambda_rad - dphi_rad) + 3.0 * sigma;
@@ -141,13 +162,33 @@ struct IepfParams {
   RangeThreshold distance{0.03, 0.005};  ///< split when a point is farther than this from the chord
   bool merge = true;                     ///< merge collinear neighbours after splitting
   RangeThreshold merge_distance{0.03, 0.005};  ///< merged fit must keep every point within this
+  /// Significance level of the statistical split and merge tests (iepf.hpp): a range of n
+  /// points of one line is split with probability <= noise_alpha (its thresholds are raised
+  /// from noise_sigmas to z(n) sigmas, z(n) the two-sided normal quantile at 1 - alpha / n), and
+  /// two neighbours of one line fail the chi-square merge test with probability noise_alpha.
+  /// 0: the paper's fixed tests (every point within T(r)). [1], in [0, 1)
+  double noise_alpha = 0.01;
   BreakpointParams breakpoint;           ///< gaps between successive points end a segment
   PostParams post;
+
+  /// Whether the statistical tests are on for `t`: noise_alpha > 0 and t has a noise floor
+  /// (T(r) is then read as a 3-sigma bound, see iepf.hpp).
+  [[nodiscard]] bool Statistical(const RangeThreshold& t) const {
+    return noise_alpha > 0.0 && t.noise_sigmas > 0.0;
+  }
+  /// The factor that raises the threshold `t` of a range of n points from noise_sigmas to the
+  /// Bonferroni level z(n): max(1, z(n) / noise_sigmas); 1 when not Statistical(t).
+  [[nodiscard]] double NoiseScale(const RangeThreshold& t, int n) const {
+    if (!Statistical(t) || n < 1) return 1.0;
+    return std::max(1.0, detail::TwoSidedNormalQuantile(noise_alpha / n) / t.noise_sigmas);
+  }
 
   [[nodiscard]] std::vector<Violation> Validate() const {
     std::vector<Violation> out;
     distance.Validate("IepfParams.distance", out);
     merge_distance.Validate("IepfParams.merge_distance", out);
+    detail::Check(out, noise_alpha >= 0.0 && noise_alpha < 1.0, "IepfParams.noise_alpha",
+                  noise_alpha, "must be in [0, 1)");
     breakpoint.Validate("IepfParams.breakpoint", out);
     post.Validate("IepfParams.post", out);
     return out;

@@ -3,7 +3,8 @@
 /// Post-processing shared by all segmenters (the paper's t_post): mixed-pixel trimming of the
 /// end points, the total-least-squares refit (paper eqs. 4-6 in normal form), residuals,
 /// covariance, and the minimum points / length filters. Nothing is dropped silently: every
-/// removed point is counted in SegmentationDiagnostics.
+/// removed point is counted in SegmentationDiagnostics. A candidate's points are the valid
+/// beams of its beam range: invalid beams inside it (bridged dropouts) are not points of it.
 
 #include <algorithm>
 #include <optional>
@@ -19,7 +20,7 @@ namespace navmap {
 /// What a segmentation met and dropped, with the reason.
 struct SegmentationDiagnostics {
   long beams = 0;                 ///< beams seen
-  BeamCounts invalid_beams;       ///< invalid beams (they always end a segment)
+  BeamCounts invalid_beams;       ///< invalid beams (never points of a segment)
   long candidates = 0;            ///< candidate segments before the filters
   long segments = 0;              ///< segments kept
   long points_in_segments = 0;    ///< points of the kept segments
@@ -48,13 +49,13 @@ struct SegmentationResult {
 };
 
 /// The total-least-squares moments of the points in `range`.
-inline LineMoments MomentsOf(const ScanPoints& pts, BeamRange range) {
+inline LineMoments MomentsOf(const ScanPoints& pts, PointRange range) {
   if (range.size() <= 0) return LineMoments();
   return LineMoments::Of(pts.xy.data() + range.first, range.size());
 }
 
 /// Mean and max distance of the points of `range` from segment `s` (clamped to its ends).
-inline void Residuals(const ScanPoints& pts, BeamRange range, Segment& s) {
+inline void Residuals(const ScanPoints& pts, PointRange range, Segment& s) {
   const Eigen::Vector2d d = s.end - s.start;
   const double len2 = d.squaredNorm();
   const Eigen::Vector2d start = s.start;
@@ -84,8 +85,9 @@ namespace detail {
 /// RefitAll runs each stage over a block of candidates before the next one, so that the long
 /// dependency chains of neighbouring fits (square roots, divisions) overlap instead of adding up.
 struct RefitWork {
-  BeamRange range;
+  PointRange range;
   LineMoments moments;
+  bool has_moments = false;  ///< `moments` are those of `range` already
   Line line;
   bool trim_more = true;  ///< the last trimming pass removed a point (or none ran yet)
 };
@@ -102,7 +104,7 @@ struct TrimLimits {
 
 /// Stage 1: moments and least-squares line of the candidate.
 inline void FitStage(const ScanPoints& pts, RefitWork& w) {
-  w.moments = LineMoments::Of(pts.xy.data() + w.range.first, w.range.size());
+  if (!w.has_moments) w.moments = LineMoments::Of(pts.xy.data() + w.range.first, w.range.size());
   w.line = w.moments.count() >= 2 ? w.moments.Fit() : Line();
 }
 
@@ -111,7 +113,7 @@ inline void FitStage(const ScanPoints& pts, RefitWork& w) {
 /// threshold are dropped and the line refitted.
 inline void TrimPass(const ScanPoints& pts, const TrimLimits& limits, RefitWork& w,
                      SegmentationDiagnostics& diag) {
-  BeamRange& r = w.range;
+  PointRange& r = w.range;
   if (!w.trim_more || r.size() <= 2) {
     w.trim_more = false;
     return;
@@ -131,7 +133,7 @@ inline void TrimPass(const ScanPoints& pts, const TrimLimits& limits, RefitWork&
 /// Stage 3: the filters, then the segment with its residuals and covariance.
 inline bool FinishStage(const ScanPoints& pts, const PostParams& post, const RefitWork& w,
                         SegmentationDiagnostics& diag, Segment& s) {
-  const BeamRange& range = w.range;
+  const PointRange& range = w.range;
   if (range.size() < post.min_points) {
     ++diag.dropped_few_points;
     diag.points_dropped += std::max(0, range.size());
@@ -147,8 +149,8 @@ inline bool FinishStage(const ScanPoints& pts, const PostParams& post, const Ref
     return false;
   }
   s.num_points = range.size();
-  s.first_beam = range.first;
-  s.last_beam = range.last;
+  s.first_beam = pts.beam[static_cast<std::size_t>(range.first)];
+  s.last_beam = pts.beam[static_cast<std::size_t>(range.last)];
   Residuals(pts, range, s);
   // Point noise: the sensor's, or the residual scatter if that is larger (model misfit).
   const double dof = std::max(1, s.num_points - 2);
@@ -162,10 +164,10 @@ inline bool FinishStage(const ScanPoints& pts, const PostParams& post, const Ref
 
 }  // namespace detail
 
-/// Refits one candidate range of valid beams into `s`, or returns false (counted in `diag`) if
+/// Refits the candidate of points `range` into `s`, or returns false (counted in `diag`) if
 /// it does not pass the filters. `threshold` is the segmenter's point-to-line threshold, used
 /// as the floor of the mixed-pixel test.
-inline bool RefitSegmentInto(const ScanPoints& pts, BeamRange range, const PostParams& post,
+inline bool RefitSegmentInto(const ScanPoints& pts, PointRange range, const PostParams& post,
                              const RangeThreshold& threshold, SegmentationDiagnostics& diag,
                              Segment& s) {
   ++diag.candidates;
@@ -185,42 +187,53 @@ inline bool RefitSegmentInto(const ScanPoints& pts, BeamRange range, const PostP
   return detail::FinishStage(pts, post, w, diag, s);
 }
 
-/// Refits one candidate range of valid beams into a segment, or returns nothing (counted in
+/// Refits the candidate of points `range` into a segment, or returns nothing (counted in
 /// `diag`) if it does not pass the filters. `threshold` is the segmenter's point-to-line
 /// threshold, used as the floor of the mixed-pixel test.
-inline std::optional<Segment> RefitSegment(const ScanPoints& pts, BeamRange range,
+inline std::optional<Segment> RefitSegment(const ScanPoints& pts, PointRange range,
                                            const PostParams& post, const RangeThreshold& threshold,
                                            SegmentationDiagnostics& diag) {
   Segment s;
   if (!RefitSegmentInto(pts, range, post, threshold, diag, s)) return std::nullopt;
   return s;
 }
+/// The same for the valid beams of a beam range.
+inline std::optional<Segment> RefitSegment(const ScanPoints& pts, BeamRange range,
+                                           const PostParams& post, const RangeThreshold& threshold,
+                                           SegmentationDiagnostics& diag) {
+  return RefitSegment(pts, pts.PointsOf(range), post, threshold, diag);
+}
 
-/// Phase 3 (t_post) of a whole scan: RefitSegment for every candidate, in order, into `out`.
+/// Phase 3 (t_post) of a whole scan: RefitSegment for every candidate, the points
+/// range_of(k) for k < count, in order, into `out`. `moments`, if not null, holds each
+/// candidate's moments (LineMoments::Of of its points; then they are not worked out again).
 /// Candidates too small for a fit are counted without a branch each; the others go through
 /// the stages a block at a time (same arithmetic, same results).
-inline void RefitAll(const ScanPoints& pts, const std::vector<BeamRange>& ranges,
-                     const PostParams& post, const RangeThreshold& threshold,
-                     SegmentationResult& out) {
+template <class ToPoints>
+void RefitEach(const ScanPoints& pts, std::size_t count, ToPoints&& range_of,
+               const LineMoments* moments, const PostParams& post,
+               const RangeThreshold& threshold, SegmentationResult& out) {
   out.segments.clear();
   out.diagnostics = SegmentationDiagnostics{};
   SegmentationDiagnostics& diag = out.diagnostics;
-  diag.beams = pts.size();
+  diag.beams = pts.num_beams;
   diag.invalid_beams = pts.invalid;
-  diag.candidates = static_cast<long>(ranges.size());
+  diag.candidates = static_cast<long>(count);
   const auto limits = detail::TrimLimits::For(post, threshold, pts.sigma_m);
   constexpr int kBlock = 16;
   detail::RefitWork block[kBlock];
   std::size_t next = 0;
-  while (next < ranges.size()) {
+  while (next < count) {
     // Gather up to kBlock candidates that can be fitted; count the others.
     int size = 0;
     long few = 0, few_points = 0;
-    for (; next < ranges.size() && size < kBlock; ++next) {
-      const BeamRange r = ranges[next];
+    for (; next < count && size < kBlock; ++next) {
+      const PointRange r = range_of(next);
       const bool fit = r.size() >= post.min_points;
       block[size].range = r;
       block[size].trim_more = true;
+      block[size].has_moments = moments != nullptr;
+      if (moments != nullptr) block[size].moments = moments[next];
       size += fit ? 1 : 0;
       few += fit ? 0 : 1;
       few_points += fit ? 0 : std::max(0, r.size());
@@ -238,6 +251,21 @@ inline void RefitAll(const ScanPoints& pts, const std::vector<BeamRange>& ranges
       if (detail::FinishStage(pts, post, block[k], diag, s)) out.segments.push_back(s);
     }
   }
+}
+
+/// RefitEach over candidates given by their beams (the points of their valid beams).
+inline void RefitAll(const ScanPoints& pts, const std::vector<BeamRange>& ranges,
+                     const PostParams& post, const RangeThreshold& threshold,
+                     SegmentationResult& out) {
+  RefitEach(pts, ranges.size(), [&](std::size_t k) { return pts.PointsOf(ranges[k]); }, nullptr,
+            post, threshold, out);
+}
+/// RefitEach over candidates given by their points (and their moments, if not null).
+inline void RefitAll(const ScanPoints& pts, const std::vector<PointRange>& ranges,
+                     const LineMoments* moments, const PostParams& post,
+                     const RangeThreshold& threshold, SegmentationResult& out) {
+  RefitEach(pts, ranges.size(), [&](std::size_t k) { return ranges[k]; }, moments, post,
+            threshold, out);
 }
 
 }  // namespace navmap

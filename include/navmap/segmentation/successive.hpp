@@ -1,11 +1,13 @@
 #pragma once
 /// @file
-/// The machinery shared by the successive segmenters (SEF and LT): a rule decides, beam by
-/// beam, whether the next valid beam continues the current run. The same rule serves the batch
-/// API and the successive API (push beams as they arrive; a segment is emitted as soon as it
-/// is closed): the batch loops make the rule's calls that Step() makes, in the same order (or,
-/// for a rule that looks at two neighbours only, decide every pair with the same test), and
-/// both refit with the same code, so both produce identical segments.
+/// The machinery shared by the successive segmenters (SEF and LT): a rule decides, point by
+/// point (valid beam by valid beam), whether the next point continues the current run. The
+/// same rule serves the batch API and the successive API (push beams as they arrive; a segment
+/// is emitted as soon as it is closed): the batch loops make the rule's calls that Step() makes,
+/// in the same order (or, for a rule that looks at two neighbours only, decide every pair with
+/// the same test), and both refit with the same code, so both produce identical segments.
+/// An invalid beam closes the open run only once no later point could bridge the gap (the
+/// rule's max_gap()); until then the run waits for the next valid beam.
 
 #include <algorithm>
 #include <cmath>
@@ -19,19 +21,24 @@
 
 namespace navmap {
 
-/// Runs a Rule over the beams. Rule provides: Params; explicit Rule(const Params&);
-/// void Prepare(const ScanPoints&); void Start(const ScanPoints&, int i);
-/// bool Accept(const ScanPoints&, int i) (i-1 is the run's last beam; updates the state);
-/// const PostParams& post(); const RangeThreshold& trim_threshold(); and
-/// static constexpr bool kStateless: true when Accept(i) depends on beams i-1 and i alone.
+/// Runs a Rule over the points (the valid beams). Rule provides: Params; explicit
+/// Rule(const Params&); void Prepare(const ScanPoints&); void Start(const ScanPoints&, int j);
+/// bool Accept(const ScanPoints&, int j) (j-1 is the run's last point; updates the state);
+/// int max_gap() (the largest beam gap a run can span: a dropout of more beams closes it at
+/// once); const PostParams& post(); const RangeThreshold& trim_threshold(); and
+/// static constexpr bool kStateless: true when Accept(j) depends on points j-1 and j alone.
 /// A stateless rule also provides void LinkAll(const ScanPoints&, unsigned char* link), which
-/// sets link[i] = valid[i-1] && valid[i] && Accept(i) for every i in [1, size).
+/// sets link[j] = Accept(j) for every j in [1, size); a stateful one
+/// void FindAll(const ScanPoints&, RunFinder&, std::vector<PointRange>&,
+/// std::vector<LineMoments>&), the ranges that Start and Accept, called point by point, give,
+/// with the moments of their points (exactly LineMoments::Of of them).
 template <class Rule>
 class SuccessiveSegmenter {
  public:
   using Params = typename Rule::Params;
 
-  explicit SuccessiveSegmenter(const Params& params = {}) : params_(Checked(params)), rule_(params) {}
+  explicit SuccessiveSegmenter(const Params& params = {})
+      : params_(Checked(params)), rule_(params), batch_rule_(params) {}
 
   [[nodiscard]] const Params& params() const { return params_; }
 
@@ -46,36 +53,27 @@ class SuccessiveSegmenter {
   void Run(const Scan& scan, SegmentationResult& out) {
     const ScanPoints& pts = Preprocess(scan);
     FindRanges(pts, ranges_);
-    Refit(pts, ranges_, out);
+    // = Refit(pts, ranges_, out), with the moments the rule worked out on the way, if any
+    RefitAll(pts, point_ranges_, point_moments_.empty() ? nullptr : point_moments_.data(),
+             rule_.post(), rule_.trim_threshold(), out);
   }
   /// Phase 1 (t_pre): the Cartesian points.
   const ScanPoints& Preprocess(const Scan& scan) { return pre_.Run(scan); }
-  /// Phase 2 (t_seg): the candidate beam ranges. Each beam gets the decision that Step() gives
+  /// Phase 2 (t_seg): the candidate beam ranges. Each point gets the decision that Step() gives
   /// it, so batch and successive runs are identical.
   void FindRanges(const ScanPoints& pts, std::vector<BeamRange>& ranges) {
-    ranges.clear();
-    open_ = false;
-    Rule rule = rule_;  // a local copy: its state can stay in registers for the scan
-    rule.Prepare(pts);
+    point_ranges_.clear();
+    point_moments_.clear();
+    batch_rule_.Prepare(pts);  // its own copy: a scan may be streamed meanwhile
     if constexpr (Rule::kStateless) {
-      // Every link is decided in one pass, then the runs are read off: no branch per beam.
-      rule.LinkAll(pts, runs_.Links(pts.size()));
-      runs_.AppendRuns(pts, ranges);
+      // Every link is decided in one pass, then the runs are read off: no branch per point.
+      batch_rule_.LinkAll(pts, runs_.Links(pts.size()));
+      runs_.AppendRuns(point_ranges_);
     } else {
-      // Start at the first valid beam of a run, Accept the next ones until the rule refuses
-      // or an invalid beam comes. (The rule's work per beam hides the checks here.)
-      const unsigned char* valid = pts.valid.data();
-      const int n = pts.size();
-      int i = 0;
-      while (true) {
-        while (i < n && !valid[i]) ++i;
-        if (i >= n) break;
-        const int first = i;
-        rule.Start(pts, i);
-        for (++i; i < n && valid[i] && rule.Accept(pts, i);) ++i;
-        ranges.push_back({first, i - 1});
-      }
+      batch_rule_.FindAll(pts, runs_, point_ranges_, point_moments_);
     }
+    ranges.resize(point_ranges_.size());
+    for (std::size_t k = 0; k < ranges.size(); ++k) ranges[k] = pts.BeamsOf(point_ranges_[k]);
   }
   /// Phase 3 (t_post): refit and filter every candidate.
   void Refit(const ScanPoints& pts, const std::vector<BeamRange>& ranges, SegmentationResult& out) const {
@@ -89,10 +87,13 @@ class SuccessiveSegmenter {
     // Emptied, not freed: the next scan reuses the storage.
     stream_.xy.clear();
     stream_.range_m.clear();
-    stream_.valid.clear();
+    stream_.beam.clear();
+    stream_.dropouts.clear();
+    stream_.num_beams = 0;
     stream_.invalid = BeamCounts{};
     stream_.dphi_rad = sensor.angular_resolution_rad;
-    stream_.sigma_m = sensor.range_noise_m;
+    // Not stated: no scan to estimate it from yet, so the fallback of ScanPreprocessor.
+    stream_.sigma_m = sensor.range_noise_m > 0.0 ? sensor.range_noise_m : kFallbackRangeNoiseM;
     stream_diag_ = SegmentationDiagnostics{};
     open_ = false;
     prepared_ = false;
@@ -100,23 +101,21 @@ class SuccessiveSegmenter {
   }
   /// Feeds the next beam (in increasing angle); returns the segment it closed, if any.
   std::optional<Segment> Push(double range_m, double angle_rad) {
-    const int i = stream_.size();
+    const int i = stream_.num_beams;
     if (stream_.dphi_rad <= 0.0 && i == 1) stream_.dphi_rad = std::abs(angle_rad - last_angle_rad_);
     last_angle_rad_ = angle_rad;
     const BeamStatus status = ClassifyBeam(range_m, sensor_);
-    // The beam angles of a scanner repeat from scan to scan: their cosines and sines are kept.
-    const auto k = static_cast<std::size_t>(i);
-    if (k >= trig_angle_.size()) {
-      trig_angle_.push_back(std::nan(""));
-      trig_.emplace_back();
+    const bool valid = status == BeamStatus::kValid;
+    const int j = stream_.size();  // the index this beam's point gets, if valid
+    if (valid) {
+      if (j > 0 && stream_.beam.back() != i - 1) stream_.dropouts.push_back(j);
+      // The beam angles of a scanner repeat from scan to scan: their cosines and sines are kept.
+      const Eigen::Vector2d& cs = CosSin(i, angle_rad);
+      stream_.xy.emplace_back(range_m * cs.x(), range_m * cs.y());
+      stream_.range_m.push_back(range_m);
+      stream_.beam.push_back(i);
     }
-    if (!(trig_angle_[k] == angle_rad)) {
-      trig_angle_[k] = angle_rad;
-      trig_[k] = {std::cos(angle_rad), std::sin(angle_rad)};
-    }
-    stream_.xy.emplace_back(range_m * trig_[k].x(), range_m * trig_[k].y());
-    stream_.range_m.push_back(range_m);
-    stream_.valid.push_back(status == BeamStatus::kValid ? 1 : 0);
+    ++stream_.num_beams;
     stream_.invalid.Count(status);
     ++stream_diag_.beams;
     stream_diag_.invalid_beams.Count(status);
@@ -124,7 +123,12 @@ class SuccessiveSegmenter {
       rule_.Prepare(stream_);
       prepared_ = true;
     }
-    return Emit(Step(stream_, i));
+    if (valid) return Emit(Step(stream_, j));
+    // An invalid beam: the run stays open while a later point could still bridge the gap.
+    if (open_ && (!prepared_ || i + 1 - stream_.beam.back() > rule_.max_gap())) {
+      return Emit(Close(j - 1));
+    }
+    return std::nullopt;
   }
   /// Ends the scan; returns the last open segment, if any.
   std::optional<Segment> End() { return Emit(Close(stream_.size() - 1)); }
@@ -137,31 +141,46 @@ class SuccessiveSegmenter {
     return p;
   }
 
-  // Advances the run by beam i; returns the range that beam i closed, if any.
-  std::optional<BeamRange> Step(const ScanPoints& pts, int i) {
-    if (!pts.valid[static_cast<std::size_t>(i)]) return Close(i - 1);
-    if (open_ && rule_.Accept(pts, i)) return std::nullopt;
-    std::optional<BeamRange> closed = Close(i - 1);
+  const Eigen::Vector2d& CosSin(int i, double angle_rad) {
+    const auto k = static_cast<std::size_t>(i);
+    if (k >= trig_angle_.size()) {
+      trig_angle_.resize(k + 1, std::nan(""));
+      trig_.resize(k + 1);
+    }
+    if (!(trig_angle_[k] == angle_rad)) {
+      trig_angle_[k] = angle_rad;
+      trig_[k] = {std::cos(angle_rad), std::sin(angle_rad)};
+    }
+    return trig_[k];
+  }
+
+  // Advances the run by point j; returns the range that point j closed, if any.
+  std::optional<PointRange> Step(const ScanPoints& pts, int j) {
+    if (open_ && rule_.Accept(pts, j)) return std::nullopt;
+    std::optional<PointRange> closed = Close(j - 1);
     open_ = true;
-    first_ = i;
-    rule_.Start(pts, i);
+    first_ = j;
+    rule_.Start(pts, j);
     return closed;
   }
-  std::optional<BeamRange> Close(int last) {
+  std::optional<PointRange> Close(int last) {
     if (!open_) return std::nullopt;
     open_ = false;
-    return BeamRange{first_, last};
+    return PointRange{first_, last};
   }
-  std::optional<Segment> Emit(std::optional<BeamRange> r) {
+  std::optional<Segment> Emit(std::optional<PointRange> r) {
     if (!r) return std::nullopt;
     return RefitSegment(stream_, *r, rule_.post(), rule_.trim_threshold(), stream_diag_);
   }
 
   Params params_;
-  Rule rule_;
+  Rule rule_;        // the successive API's
+  Rule batch_rule_;  // the batch API's
   ScanPreprocessor pre_;
   std::vector<BeamRange> ranges_;
-  RunFinder runs_;  // batch scratch
+  std::vector<PointRange> point_ranges_;  // batch scratch
+  std::vector<LineMoments> point_moments_;  // batch: their moments, if the rule has them
+  RunFinder runs_;                        // batch scratch
   bool open_ = false;
   int first_ = 0;
   // Successive state.
