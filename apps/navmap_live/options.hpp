@@ -9,6 +9,7 @@
 
 #include "common/cli.hpp"
 #include "common/mapper_config.hpp"
+#include "common/sensor_flags.hpp"
 #include "navmap/live/cola.hpp"
 #include "navmap/live/live_tracker.hpp"
 #include "navmap/live/lms2xx.hpp"
@@ -85,23 +86,11 @@ inline void Usage(FILE* f) {
 }
 
 inline navmap::Pose2 ParsePose(navmap_apps::ArgParser& args) {
-  const std::string flag = args.arg(), text = args.Value();
-  double v[3];
-  std::size_t begin = 0;
-  for (int k = 0; k < 3; ++k) {
-    const std::size_t comma = text.find(',', begin);
-    if ((k < 2) == (comma == std::string::npos))
-      args.Fail(flag + ": expected X,Y,YAW, got " + text);
-    const std::string part =
-        text.substr(begin, comma == std::string::npos ? std::string::npos : comma - begin);
-    char* end = nullptr;
-    v[k] = std::strtod(part.c_str(), &end);
-    if (part.empty() || *end != '\0' || !std::isfinite(v[k])) {
-      args.Fail(flag + ": not a number: '" + part + "'");
-    }
-    begin = comma + 1;
-  }
-  return {v[0], v[1], v[2]};
+  const std::string flag = args.arg();
+  navmap::Pose2 pose;
+  const std::string why = navmap_apps::ParsePoseText(args.Value(), pose);
+  if (!why.empty()) args.Fail(flag + ": " + why);
+  return pose;
 }
 
 inline navmap::live::StreamEndpoint Endpoint(navmap_apps::ArgParser& args, bool tcp) {
