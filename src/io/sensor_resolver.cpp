@@ -29,6 +29,7 @@
 #include "navmap/error.hpp"
 #include "navmap/io/log_reader.hpp"
 #include "navmap/scan/range_noise.hpp"
+#include "navmap/segmentation/params.hpp"
 
 namespace navmap::io {
 namespace {
@@ -56,11 +57,7 @@ struct Band {
 };
 constexpr Band kSickBands[] = {{81.83, 81.91}, {8.183, 8.191}};
 
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
+using detail::Num;  // the parameters' number format (segmentation/params.hpp)
 
 /// Statistics of the readings near the top of a log's range, for the no-return code.
 class TopReadings {
@@ -270,8 +267,7 @@ class ResolvedReader final : public LogReader {
         scan.status[i] = ClassifyBeam(scan.ranges_m[i], m);
       }
     }
-    stated_noise_ = m.range_noise_m > 0.0;
-    if (!o.range_noise_m && !stated_noise_) noise_.Add(scan);
+    if (!o.range_noise_m && !(m.range_noise_m > 0.0)) noise_.Add(scan);  // not stated
   }
 
   // Returns whether the stated limit was dropped.
@@ -348,7 +344,6 @@ class ResolvedReader final : public LogReader {
   std::deque<Scan> ahead_;
   std::exception_ptr pending_error_;
   bool primed_ = false;
-  bool stated_noise_ = false;
   long returned_ = 0;
   TopReadings top_;
   std::optional<double> code_;
@@ -357,7 +352,7 @@ class ResolvedReader final : public LogReader {
 };
 
 void Check(std::vector<Violation>& out, bool ok, const char* field, double value, const char* rule) {
-  if (!ok) out.push_back({std::string("SensorOverrides.") + field, Num(value), rule});
+  detail::Check(out, ok, std::string("SensorOverrides.") + field, value, rule);
 }
 
 }  // namespace

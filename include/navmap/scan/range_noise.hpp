@@ -41,11 +41,11 @@ inline double MedianOf(std::vector<double>& v) {
   return *mid;
 }
 
-/// The range at which the ray of angle `phi` meets the line through points a and b, or NaN when
-/// it is (near) parallel to it.
-inline double RayChordRange(double phi, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+/// The range at which the ray of unit direction `u` meets the line through points a and b, or
+/// NaN when it is (near) parallel to it.
+inline double RayChordRange(const Eigen::Vector2d& u, const Eigen::Vector2d& a,
+                            const Eigen::Vector2d& b) {
   const Eigen::Vector2d d = b - a;
-  const Eigen::Vector2d u(std::cos(phi), std::sin(phi));
   const double den = u.x() * d.y() - u.y() * d.x();
   if (std::abs(den) < 1e-12 * d.norm()) return std::nan("");
   return (a.x() * d.y() - a.y() * d.x()) / den;
@@ -60,19 +60,26 @@ inline void RangeNoiseResiduals(const Scan& scan, std::vector<double>& out) {
   if (n < 3) return;
   constexpr double kMaxGapFactor = 4.0;  // gaps beyond 4 beam spacings of a head-on wall
   constexpr double kMinSine = 0.26;      // incidence within 75 deg of the normal
+  // The unit ray of each beam is worked out once, as the window of three slides along.
+  const auto ray = [&scan](std::size_t i) {
+    return Eigen::Vector2d(std::cos(scan.angles_rad[i]), std::sin(scan.angles_rad[i]));
+  };
+  Eigen::Vector2d previous = ray(0), current = ray(1);
   for (std::size_t i = 1; i + 1 < n; ++i) {
+    const Eigen::Vector2d u_a = previous, u = current, u_b = ray(i + 1);
+    previous = current;
+    current = u_b;
     if (!scan.valid(i - 1) || !scan.valid(i) || !scan.valid(i + 1)) continue;
     const double r0 = scan.ranges_m[i - 1], r1 = scan.ranges_m[i], r2 = scan.ranges_m[i + 1];
     const double dphi = std::abs(scan.angles_rad[i + 1] - scan.angles_rad[i - 1]) / 2.0;
-    const Eigen::Vector2d a = scan.Point(i - 1), b = scan.Point(i + 1);
+    const Eigen::Vector2d a = r0 * u_a, b = r2 * u_b;  // Scan::Point(i - 1), Point(i + 1)
     const double chord = (b - a).norm();
     // A wall seen head-on at range r has neighbours r * dphi apart; at 75 deg incidence about
     // four times that. Farther apart, the triple spans a depth jump.
     if (!(chord <= kMaxGapFactor * 2.0 * dphi * std::max(r0, r2))) continue;
-    const Eigen::Vector2d u(std::cos(scan.angles_rad[i]), std::sin(scan.angles_rad[i]));
     const Eigen::Vector2d d = (b - a) / chord;
     if (std::abs(u.x() * d.y() - u.y() * d.x()) < kMinSine) continue;  // grazing
-    const double predicted = detail::RayChordRange(scan.angles_rad[i], a, b);
+    const double predicted = detail::RayChordRange(u, a, b);
     if (std::isfinite(predicted)) out.push_back(r1 - predicted);
   }
 }
