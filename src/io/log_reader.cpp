@@ -76,6 +76,8 @@ const char* ToString(LogFormat format) {
   switch (format) {
     case LogFormat::kCarmen: return "carmen";
     case LogFormat::kMrptRawlog: return "mrpt-rawlog";
+    case LogFormat::kRos1Bag: return "ros1-bag";
+    case LogFormat::kRos2Bag: return "ros2-bag";
   }
   return "unknown";
 }

@@ -1,7 +1,7 @@
 #pragma once
 /// @file
-/// Streaming readers of laser logs: CARMEN text logs (plain or gzip) and MRPT rawlogs (both
-/// layouts). Readers hold one record at a time, so memory is constant for any log length.
+/// Streaming readers of laser logs: CARMEN text logs (plain or gzip), MRPT rawlogs (both
+/// layouts) and ROS bags (ROS 1 `.bag`; ROS 2 with sqlite3 or MCAP storage), read natively. Readers hold one record at a time, so memory is constant for any log length.
 /// A corrupt or truncated record is counted, described in the diagnostics and skipped; with
 /// ReaderOptions::strict the reader throws ParseError at the first one instead.
 
@@ -21,9 +21,9 @@
 
 namespace navmap::io {
 
-enum class LogFormat { kCarmen, kMrptRawlog };
+enum class LogFormat { kCarmen, kMrptRawlog, kRos1Bag, kRos2Bag };
 
-/// "carmen" or "mrpt-rawlog".
+/// "carmen", "mrpt-rawlog", "ros1-bag" or "ros2-bag".
 const char* ToString(LogFormat format);
 
 /// Sensor-model values the user gives (flags, config keys): each one wins over what the log
@@ -64,6 +64,18 @@ struct params::Table<io::SensorOverrides> {
 
 namespace navmap::io {
 
+/// Which messages of a ROS bag make the scans and the odometry. An empty field is picked
+/// from the bag: the topic when exactly one candidate has the right type, the frames from the
+/// messages (see OpenLog).
+struct BagOptions {
+  std::string scan_topic;   ///< sensor_msgs/LaserScan
+  /// nav_msgs/Odometry, or "/tf" for tf2_msgs/TFMessage (odom_frame -> base_frame).
+  std::string odom_topic;
+  std::string odom_frame;   ///< the odometry's fixed frame (default: the Odometry's header frame, else "odom")
+  std::string base_frame;   ///< the robot's frame (default: the Odometry's child frame, else "base_link")
+  std::string laser_frame;  ///< the scanner's frame (default: the LaserScan's header frame)
+};
+
 struct ReaderOptions {
   /// Throw ParseError at the first corrupt record instead of counting and skipping it.
   bool strict = false;
@@ -74,6 +86,8 @@ struct ReaderOptions {
   /// Scans read ahead before the first one is returned, to infer the sensor model from the
   /// data (no-return codes, range noise), >= 1. The model keeps being refined after them.
   int infer_scans = 100;
+  /// ROS bags only.
+  BagOptions bag;
 };
 
 /// Where a value of the sensor model came from.
@@ -177,6 +191,8 @@ std::unique_ptr<LogReader> OpenLog(const std::string& path, const ReaderOptions&
 /// The same for a known format.
 std::unique_ptr<LogReader> OpenCarmenLog(const std::string& path, const ReaderOptions& options = {});
 std::unique_ptr<LogReader> OpenMrptRawlog(const std::string& path, const ReaderOptions& options = {});
+/// A ROS 1 bag file, a ROS 2 bag directory, or a ROS 2 storage file (.db3, .mcap).
+std::unique_ptr<LogReader> OpenRosBag(const std::string& path, const ReaderOptions& options = {});
 
 /// A reader of scans as the log states them: no sensor-model resolution. A value the log does
 /// not state is left "not stated": max_range_m = +infinity, range_noise_m = 0.
@@ -186,6 +202,7 @@ std::unique_ptr<LogReader> OpenRawCarmenLog(const std::string& path, const Reade
 std::unique_ptr<LogReader> OpenRawCarmenBuffer(std::string_view data, const std::string& name,
                                                const ReaderOptions& options = {});
 std::unique_ptr<LogReader> OpenRawMrptRawlog(const std::string& path, const ReaderOptions& options = {});
+std::unique_ptr<LogReader> OpenRawRosBag(const std::string& path, const ReaderOptions& options = {});
 /// Wraps a raw reader with the sensor-model resolution of OpenLog.
 std::unique_ptr<LogReader> ResolveSensorModel(std::unique_ptr<LogReader> raw,
                                               const ReaderOptions& options = {});
