@@ -86,3 +86,22 @@ if(NAVMAP_BUILD_APPS)
     NAVMAP_REPLAY_BIN="$<TARGET_FILE:navmap_replay>")
   add_dependencies(live_test navmap_live navmap_scanner_emulator navmap_replay)
 endif()
+
+# ROS bags written by third-party writers (rosbags, mcap) in the Python test environment of
+# scripts/install-deps, from the shipped rawlog and a simulated CARMEN log: the bag_fixtures
+# test makes them before the tests that read them, and fails when the environment is missing.
+set(NAVMAP_TEST_PYTHON "${PROJECT_SOURCE_DIR}/build/venv/bin/python" CACHE FILEPATH
+    "The Python of the test environment (scripts/install-deps)")
+add_executable(navmap_bag_fixture bags/bag_fixture.cpp)
+target_link_libraries(navmap_bag_fixture PRIVATE navmap::navmap navmap_warnings)
+set(navmap_bag_dir ${CMAKE_CURRENT_BINARY_DIR}/bags)
+add_test(NAME bag_fixtures COMMAND ${CMAKE_COMMAND} -DPYTHON=${NAVMAP_TEST_PYTHON}
+         -DFIXTURE=$<TARGET_FILE:navmap_bag_fixture> -DDATA=${PROJECT_SOURCE_DIR}/data
+         -DOUT=${navmap_bag_dir} -P ${CMAKE_CURRENT_SOURCE_DIR}/bags/make_fixtures.cmake)
+set_tests_properties(bag_fixtures PROPERTIES FIXTURES_SETUP bags)
+add_executable(bag_reader_test bag_reader_test.cpp)
+target_link_libraries(bag_reader_test PRIVATE navmap::navmap navmap_test_support navmap_warnings
+                                               GTest::gtest GTest::gtest_main)
+target_compile_definitions(bag_reader_test PRIVATE NAVMAP_BAG_DIR="${navmap_bag_dir}")
+gtest_discover_tests(bag_reader_test DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                     PROPERTIES FIXTURES_REQUIRED bags)

@@ -4,6 +4,7 @@
 #include "navmap/io/log_reader.hpp"
 
 #include <cctype>
+#include <optional>
 #include <cstring>
 #include <string>
 #include <string_view>
@@ -14,6 +15,12 @@
 #include "text_input.hpp"
 
 namespace navmap::io {
+namespace detail {
+/// ROS 1 bag, ROS 2 bag directory, MCAP or sqlite3 file, from the path and the first bytes
+/// (bag_reader.cpp).
+std::optional<LogFormat> DetectBagFormat(const std::string& path);
+}  // namespace detail
+
 namespace {
 
 /// How much of the (decompressed) content DetectFormat looks at: many lines of any text log.
@@ -83,6 +90,7 @@ const char* ToString(LogFormat format) {
 }
 
 LogFormat DetectFormat(const std::string& path) {
+  if (const std::optional<LogFormat> bag = detail::DetectBagFormat(path)) return *bag;
   detail::DecodedInput input(detail::OpenRawFile(path));
   std::vector<char> buffer(kSniffBytes);
   std::size_t size = 0;
@@ -103,6 +111,8 @@ std::unique_ptr<LogReader> OpenLog(const std::string& path, const ReaderOptions&
   switch (DetectFormat(path)) {
     case LogFormat::kCarmen: return OpenCarmenLog(path, options);
     case LogFormat::kMrptRawlog: return OpenMrptRawlog(path, options);
+    case LogFormat::kRos1Bag:
+    case LogFormat::kRos2Bag: return OpenRosBag(path, options);
   }
   throw ParseError(path, 0, "unknown log format");
 }

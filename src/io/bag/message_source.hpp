@@ -82,7 +82,7 @@ class BagErrors {
   }
   /// A fact about the bag that is not an error (e.g. "no index: read twice"): kept in the
   /// messages, not counted. Never throws.
-  void Note(const std::string& what) { Keep({}, what); }
+  void Note(const std::string& what) { Keep({}, "note: " + what); }
 
   [[nodiscard]] const std::string& path() const { return path_; }
   [[nodiscard]] bool strict() const { return options_.strict; }
