@@ -65,6 +65,31 @@ inline bool TakeSensorFlag(ArgParser& args, navmap::io::SensorOverrides& o) {
   return true;
 }
 
+/// The usage lines of the ROS bag flags.
+inline const char* BagFlagsUsage() {
+  return "  --scan-topic T    ROS bags: the sensor_msgs/LaserScan topic (default: the only one)\n"
+         "  --odom-topic T    ROS bags: the nav_msgs/Odometry topic, or /tf (default: the only\n"
+         "                    Odometry topic, else /tf)\n"
+         "  --odom-frame F    ROS bags: the odometry's frame (default: the Odometry's, else odom)\n"
+         "  --base-frame F    ROS bags: the robot's frame (default: the Odometry's child, else base_link)\n"
+         "  --laser-frame F   ROS bags: the scanner's frame (default: the LaserScan's)\n";
+}
+
+/// Takes the current argument if it is a bag flag; false if it is not one.
+inline bool TakeBagFlag(ArgParser& args, navmap::io::BagOptions& o) {
+  const std::string a = args.arg();
+  std::string* field = a == "--scan-topic"    ? &o.scan_topic
+                       : a == "--odom-topic"  ? &o.odom_topic
+                       : a == "--odom-frame"  ? &o.odom_frame
+                       : a == "--base-frame"  ? &o.base_frame
+                       : a == "--laser-frame" ? &o.laser_frame
+                                              : nullptr;
+  if (field == nullptr) return false;
+  *field = args.Value();
+  if (field->empty()) args.Fail(a + ": empty");
+  return true;
+}
+
 /// "81.91 m (inferred)" and the like.
 inline std::string ValueText(double v, const char* unit, navmap::io::ValueSource source) {
   char buf[80];

@@ -99,6 +99,7 @@ int Run(const Options& opt) {
   navmap::io::ReaderOptions ro;
   ro.strict = opt.strict;
   ro.sensor = opt.sensor;
+  ro.bag = opt.bag;
   auto reader = navmap::io::OpenLog(opt.log, ro);
   navmap::IncrementalMapper mapper(opt.params);
   Outputs out;

@@ -20,6 +20,7 @@ struct Options {
   std::string log;
   navmap::MapperParams params;
   navmap::io::SensorOverrides sensor;
+  navmap::io::BagOptions bag;  ///< ROS bags: topics and frames
   std::string trajectory, map_json, svg, report, config;
   bool strict = false, print_config = false;
   int progress = -1;  // -1: when stderr is a terminal
@@ -32,9 +33,11 @@ inline void Usage(FILE* f) {
       "                     [--svg map.svg] [--report report.csv] [--config file]\n"
       "                     [--no-odometry] [--strict] [--progress|--no-progress] [--print-config]\n"
       "                     [--max-range-m M] [--min-range-m M] [--range-noise-m S]\n"
-      "                     [--sensor-pose X,Y,YAW] [--fov-deg F]\n"
-      "Builds the incremental polygonal navigation map of a CARMEN log (plain or .gz) or an MRPT\n"
-      "rawlog: each scan is segmented, correlated with the map (Ceres, odometry prior) and merged.\n"
+      "                     [--sensor-pose X,Y,YAW] [--fov-deg F] [--scan-topic T]\n"
+      "                     [--odom-topic T] [--odom-frame F] [--base-frame F] [--laser-frame F]\n"
+      "Builds the incremental polygonal navigation map of a CARMEN log (plain or .gz), an MRPT\n"
+      "rawlog or a ROS bag (ROS 1 .bag; ROS 2 directory, .db3 or .mcap): each scan is segmented,\n"
+      "correlated with the map (Ceres, odometry prior) and merged.\n"
       "  --matcher       scan-to-map correlation (default segment-point)\n"
       "  --algorithm     segmenter (default iepf)\n"
       "  --trajectory    TUM file, one line per scan: stamp x y z qx qy qz qw (robot pose)\n"
@@ -45,6 +48,7 @@ inline void Usage(FILE* f) {
       "  --no-odometry   ignore the log's odometry (constant-velocity prediction)\n"
       "  --strict        stop at the first corrupt record (exit 4)\n");
   std::fputs(navmap_apps::SensorFlagsUsage(), f);
+  std::fputs(navmap_apps::BagFlagsUsage(), f);
 }
 
 inline Options ParseArgs(int argc, char** argv) {
@@ -75,6 +79,7 @@ inline Options ParseArgs(int argc, char** argv) {
     } else if (a == "--print-config") {
       o.print_config = true;
     } else if (navmap_apps::TakeSensorFlag(args, o.sensor)) {
+    } else if (navmap_apps::TakeBagFlag(args, o.bag)) {
     } else {
       args.TakeLog(o.log);
     }

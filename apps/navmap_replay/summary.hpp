@@ -49,6 +49,7 @@ inline void PrintSummary(FILE* f, const std::string& log, const ReplayStats& s,
                          double wall_s) {
   std::fprintf(f, "log: %s: %ld records, %ld scans read, %ld odometry records\n", log.c_str(),
                r.records, r.scans, r.odometry);
+  for (const std::string& note : r.notes) std::fprintf(f, "  %s\n", note.c_str());
   navmap_apps::PrintSensorReport(f, sensor);
   std::fprintf(f, "scans: %ld processed, %ld inserted into the map\n", s.scans, s.inserted);
   for (const auto& [k, n] : s.statuses) std::fprintf(f, "  match %s: %ld\n", k.c_str(), n);

@@ -103,6 +103,7 @@ TableRow RunOnce(const Options& opt, const navmap::SegmenterParams& params, RunO
   navmap::io::ReaderOptions ro;
   ro.strict = opt.strict;
   ro.sensor = opt.sensor;
+  ro.bag = opt.bag;
   auto reader = navmap::io::OpenLog(opt.log, ro);
   navmap::Segmenter segmenter(params);
   navmap::Scan scan;

@@ -32,6 +32,7 @@ struct Options {
   std::string log;
   navmap::SegmenterParams params;
   navmap::io::SensorOverrides sensor;
+  navmap::io::BagOptions bag;  ///< ROS bags: topics and frames
   std::string output, summary_json, svg, config;
   bool sweep = false, strict = false, print_config = false;
   int progress = -1;  // -1: when stderr is a terminal
@@ -45,8 +46,10 @@ inline void Usage(FILE* f) {
       "                      [--strict] [--progress|--no-progress] [--config FILE]\n"
       "                      [--print-config]\n"
       "                      [--max-range-m M] [--min-range-m M] [--range-noise-m S]\n"
-      "                      [--sensor-pose X,Y,YAW] [--fov-deg F]\n"
-      "LOG is a CARMEN log (plain or .gz) or an MRPT rawlog, detected from the content.\n"
+      "                      [--sensor-pose X,Y,YAW] [--fov-deg F] [--scan-topic T]\n"
+      "                      [--odom-topic T] [--odom-frame F] [--base-frame F] [--laser-frame F]\n"
+      "LOG is a CARMEN log (plain or .gz), an MRPT rawlog or a ROS bag (ROS 1 .bag; ROS 2\n"
+      "directory, .db3 or .mcap), detected from the content.\n"
       "  --algorithm       segmenter (default iepf)\n"
       "  --threshold-m     main threshold at range 0 [m]: SEF range jump, LT/IEPF distance;\n"
       "                    given, it is used as is (no 3-sigma noise floor)\n"
@@ -59,6 +62,7 @@ inline void Usage(FILE* f) {
       "  --config          key = value file of segmenter and sensor parameters (see --print-config)\n"
       "  --print-config    print the effective parameters, defaults included, and exit\n");
   std::fputs(navmap_apps::SensorFlagsUsage(), f);
+  std::fputs(navmap_apps::BagFlagsUsage(), f);
 }
 
 inline void SetThresholdSlope(navmap::SegmenterParams& p, double k) {
@@ -98,6 +102,7 @@ inline Options ParseArgs(int argc, char** argv) {
     } else if (a == "--print-config") {
       o.print_config = true;
     } else if (navmap_apps::TakeSensorFlag(args, o.sensor)) {
+    } else if (navmap_apps::TakeBagFlag(args, o.bag)) {
     } else {
       args.TakeLog(o.log);
     }

@@ -14,6 +14,7 @@ inline void PrintSummary(FILE* f, const Options& opt, const navmap::Segmentation
                          const navmap::io::ReadDiagnostics& r) {
   std::fprintf(f, "log: %s: %ld records, %ld scans, %ld odometry records\n", opt.log.c_str(),
                r.records, r.scans, r.odometry);
+  for (const std::string& note : r.notes) std::fprintf(f, "  %s\n", note.c_str());
   if (r.corrupt > 0 || r.truncated) {
     std::fprintf(f, "skipped: %ld corrupt record(s)%s\n", r.corrupt,
                  r.truncated ? ", the log ends inside a record (truncated)" : "");

@@ -161,6 +161,9 @@ struct ReadDiagnostics {
   /// The first ReaderOptions::max_kept_messages error messages, "file:line: what", or
   /// "file: what" for an error of the input as a whole (e.g. a gzip CRC mismatch at its end).
   std::vector<std::string> messages;
+  /// Facts about the log that are not errors, in words: for a bag, the topics and frames the
+  /// scans and the odometry come from, the topics not read, a missing index.
+  std::vector<std::string> notes;
 };
 
 class LogReader {
@@ -203,6 +206,9 @@ std::unique_ptr<LogReader> OpenRawCarmenBuffer(std::string_view data, const std:
                                                const ReaderOptions& options = {});
 std::unique_ptr<LogReader> OpenRawMrptRawlog(const std::string& path, const ReaderOptions& options = {});
 std::unique_ptr<LogReader> OpenRawRosBag(const std::string& path, const ReaderOptions& options = {});
+/// The same for a ROS 1 bag in memory; `data` must outlive the reader.
+std::unique_ptr<LogReader> OpenRawRosBagBuffer(std::string_view data, const std::string& name,
+                                               const ReaderOptions& options = {});
 /// Wraps a raw reader with the sensor-model resolution of OpenLog.
 std::unique_ptr<LogReader> ResolveSensorModel(std::unique_ptr<LogReader> raw,
                                               const ReaderOptions& options = {});

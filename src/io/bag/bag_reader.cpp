@@ -160,10 +160,12 @@ struct Pending {
   std::string laser_frame;
 };
 
-std::string TopicList(const std::vector<Topic>& topics) {
+/// The topics, one per line ("\n  /scan (sensor_msgs/LaserScan, 120 messages)"), or in one
+/// line, separated by commas.
+std::string TopicList(const std::vector<Topic>& topics, bool one_line = false) {
   std::ostringstream out;
   for (const Topic& t : topics) {
-    out << "\n  " << t.name << " (" << t.type;
+    out << (one_line ? (&t == &topics.front() ? " " : ", ") : "\n  ") << t.name << " (" << t.type;
     if (t.message_count >= 0) out << ", " << t.message_count << " messages";
     out << ")";
   }
@@ -172,9 +174,11 @@ std::string TopicList(const std::vector<Topic>& topics) {
 
 class BagReader final : public LogReader {
  public:
-  BagReader(const std::string& path, LogFormat format, const ReaderOptions& options)
+  /// `open` makes the source, reporting to the reader's errors.
+  template <typename Open>
+  BagReader(const std::string& path, LogFormat format, const ReaderOptions& options, Open open)
       : path_(path), format_(format), options_(options), errors_(path, options_, diagnostics_) {
-    source_ = format == LogFormat::kRos1Bag ? bag::OpenRos1Bag(path, errors_) : bag::OpenRos2Bag(path, errors_);
+    source_ = open(errors_);
     PickTopics();
   }
 
@@ -224,6 +228,7 @@ class BagReader final : public LogReader {
     odom_from_tf_ = !odom.empty() && HasTopic(odom, kTfMessage);
     if (odom.empty()) errors_.Note("no odometry: no nav_msgs/Odometry topic and no /tf");
     std::vector<bool> wanted(topics.size(), false);
+    std::vector<Topic> others;
     roles_.assign(topics.size(), Role::kNone);
     for (std::size_t i = 0; i < topics.size(); ++i) {
       const std::string type = bag::NormalizeType(topics[i].type);
@@ -236,12 +241,16 @@ class BagReader final : public LogReader {
       } else if (type == kTfMessage && topics[i].name == "/tf_static") {
         roles_[i] = Role::kTfStatic;
       } else {
-        ++diagnostics_.ignored[topics[i].name + " (" + topics[i].type + ")"];
+        others.push_back(topics[i]);
         continue;
       }
       wanted[i] = true;
     }
     source_->Select(wanted);
+    std::string read = "scans from " + scan_topic_;
+    if (!odom_topic_.empty()) read += ", odometry from " + odom_topic_;
+    errors_.Note(read);
+    if (!others.empty()) errors_.Note("topics not read:" + TopicList(others, true));
     odom_frame_ = Frame(o.odom_frame);
     base_frame_ = Frame(o.base_frame);
     laser_frame_ = Frame(o.laser_frame);
@@ -324,6 +333,7 @@ class BagReader final : public LogReader {
       errors_.Corrupt(m.where, "tf2_msgs/TFMessage: " + why);
       return;
     }
+    bool moving = false;
     for (const bag::TransformStampedMsg& t : msg.transforms) {
       if (!Finite(t.transform)) {
         errors_.Corrupt(m.where, "tf2_msgs/TFMessage: a transform that is not finite or beyond the limits");
@@ -335,11 +345,10 @@ class BagReader final : public LogReader {
         frames_.AddFixed(parent, child, ToPose2(t.transform));
       } else {
         frames_.AddMoving(parent, child, TimeOf(t.stamp, m), ToPose2(t.transform));
-        if (odom_from_tf_ && (child == base_frame_ || (base_frame_.empty() && child == "base_link"))) {
-          ++diagnostics_.odometry;
-        }
+        moving = true;
       }
     }
+    if (moving && odom_from_tf_) ++diagnostics_.odometry;
   }
 
   void HandleScan(const RawMessage& m, Serialization s) {
@@ -441,6 +450,13 @@ class BagReader final : public LogReader {
       }
     }
     p.scan.T_robot_sensor = mount;
+    if (!frames_noted_) {
+      frames_noted_ = true;
+      std::string frames = "frames: " + (laser.empty() ? std::string("(laser frame not stated)") : laser) +
+                           " on " + base;
+      if (!odom_topic_.empty()) frames += ", odometry " + (odom_frame_.empty() ? std::string("odom") : odom_frame_) + " -> " + base;
+      errors_.Note(frames);
+    }
     p.scan.Sanitize();
     out = std::move(p.scan);
     return true;
@@ -460,7 +476,7 @@ class BagReader final : public LogReader {
   std::deque<Pending> pending_;
   std::int64_t latest_received_ns_ = std::numeric_limits<std::int64_t>::min();
   bool done_ = false;
-  bool unstamped_noted_ = false, mount_noted_ = false;
+  bool unstamped_noted_ = false, mount_noted_ = false, frames_noted_ = false;
   long without_odometry_ = 0;
 };
 
@@ -484,17 +500,33 @@ namespace detail {
 std::optional<LogFormat> DetectBagFormat(const std::string& path) { return BagFormat(path); }
 }  // namespace detail
 
-std::unique_ptr<LogReader> OpenRawRosBag(const std::string& path, const ReaderOptions& options) {
+namespace {
+void CheckBagOptions(const ReaderOptions& options) {
   if (options.max_kept_messages < 0) {
     ThrowIfInvalid({{"ReaderOptions.max_kept_messages", std::to_string(options.max_kept_messages), "must be >= 0"}});
   }
+}
+}  // namespace
+
+std::unique_ptr<LogReader> OpenRawRosBag(const std::string& path, const ReaderOptions& options) {
+  CheckBagOptions(options);
   const std::optional<LogFormat> format = BagFormat(path);
   if (!format) {
     std::error_code ec;
     if (!std::filesystem::exists(path, ec)) throw ParseError(path, 0, "cannot open: no such file or directory");
     throw ParseError(path, 0, "not a ROS bag (neither a ROS 1 bag, an MCAP or sqlite3 file, nor a ROS 2 bag directory)");
   }
-  return std::make_unique<BagReader>(path, *format, options);
+  return std::make_unique<BagReader>(path, *format, options, [&](bag::BagErrors& errors) {
+    return *format == LogFormat::kRos1Bag ? bag::OpenRos1Bag(path, errors) : bag::OpenRos2Bag(path, errors);
+  });
+}
+
+std::unique_ptr<LogReader> OpenRawRosBagBuffer(std::string_view data, const std::string& name,
+                                               const ReaderOptions& options) {
+  CheckBagOptions(options);
+  return std::make_unique<BagReader>(name, LogFormat::kRos1Bag, options, [&](bag::BagErrors& errors) {
+    return bag::OpenRos1BagBuffer(data, name, errors);
+  });
 }
 
 std::unique_ptr<LogReader> OpenRosBag(const std::string& path, const ReaderOptions& options) {

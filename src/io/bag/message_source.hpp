@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "navmap/io/log_reader.hpp"
@@ -80,9 +81,13 @@ class BagErrors {
     diagnostics_.truncated = true;
     Corrupt(where, what);
   }
-  /// A fact about the bag that is not an error (e.g. "no index: read twice"): kept in the
-  /// messages, not counted. Never throws.
-  void Note(const std::string& what) { Keep({}, "note: " + what); }
+  /// A fact about the bag that is not an error (e.g. "no index"): kept in the notes, not
+  /// counted. Never throws.
+  void Note(const std::string& what) {
+    if (diagnostics_.notes.size() < static_cast<std::size_t>(options_.max_kept_messages)) {
+      diagnostics_.notes.push_back(what);
+    }
+  }
 
   [[nodiscard]] const std::string& path() const { return path_; }
   [[nodiscard]] bool strict() const { return options_.strict; }
@@ -126,6 +131,9 @@ class MessageSource {
 /// ROS 1 bag, format 2.0; chunks uncompressed, bz2 or lz4. Throws ParseError when the file
 /// cannot be opened or is not a ROS 1 bag (no "#ROSBAG V2.0" line).
 std::unique_ptr<MessageSource> OpenRos1Bag(const std::string& path, BagErrors& errors);
+/// The same for a bag in memory; `data` must outlive the source, `name` stands for the file.
+std::unique_ptr<MessageSource> OpenRos1BagBuffer(std::string_view data, const std::string& name,
+                                                 BagErrors& errors);
 
 /// A ROS 2 bag: its directory (metadata.yaml names the storage and its files), or one of its
 /// storage files alone (`.db3` or `.mcap`). Throws ParseError when it cannot be opened or is

@@ -11,6 +11,7 @@
 /// reader looks for the next chunk record.
 
 #include <cstdio>
+#include <algorithm>
 #include <cstring>
 #include <map>
 #include <optional>
@@ -115,8 +116,9 @@ std::string ParseRecordAt(const std::uint8_t* buf, std::size_t n, std::size_t& p
 
 class Ros1Bag final : public MessageSource {
  public:
-  Ros1Bag(const std::string& path, BagErrors& errors) : path_(path), errors_(errors) {
-    file_ = std::fopen(path.c_str(), "rb");
+  /// Takes `file` (closed by the destructor, also when this throws).
+  Ros1Bag(std::FILE* file, const std::string& path, BagErrors& errors)
+      : path_(path), errors_(errors), file_(file) {
     if (file_ == nullptr) throw ParseError(path, 0, "cannot open: " + std::string(std::strerror(errno)));
     std::fseek(file_, 0, SEEK_END);
     file_size_ = static_cast<std::uint64_t>(std::ftell(file_));
@@ -124,13 +126,16 @@ class Ros1Bag final : public MessageSource {
     char magic[kMagicSize];
     if (std::fread(magic, 1, kMagicSize, file_) != kMagicSize || std::memcmp(magic, kMagic, kMagicSize) != 0) {
       std::fclose(file_);
+      file_ = nullptr;
       throw ParseError(path, 0, "not a ROS 1 bag (no \"#ROSBAG V2.0\" line)");
     }
     pos_ = kMagicSize;
     ReadBagHeader();
     if (!ReadIndex()) FindConnections();
   }
-  ~Ros1Bag() override { std::fclose(file_); }
+  ~Ros1Bag() override {
+    if (file_ != nullptr) std::fclose(file_);
+  }
   Ros1Bag(const Ros1Bag&) = delete;
   Ros1Bag& operator=(const Ros1Bag&) = delete;
 
@@ -479,7 +484,16 @@ class Ros1Bag final : public MessageSource {
 }  // namespace
 
 std::unique_ptr<MessageSource> OpenRos1Bag(const std::string& path, BagErrors& errors) {
-  return std::make_unique<Ros1Bag>(path, errors);
+  return std::make_unique<Ros1Bag>(std::fopen(path.c_str(), "rb"), path, errors);
+}
+
+std::unique_ptr<MessageSource> OpenRos1BagBuffer(std::string_view data, const std::string& name,
+                                                 BagErrors& errors) {
+  // fmemopen refuses a zero size; an empty buffer is then an empty file.
+  static char empty = 0;
+  void* bytes = data.empty() ? &empty : const_cast<char*>(data.data());
+  std::FILE* file = fmemopen(bytes, std::max<std::size_t>(data.size(), 1), "rb");
+  return std::make_unique<Ros1Bag>(file, name, errors);
 }
 
 }  // namespace navmap::io::bag
