@@ -21,3 +21,7 @@ target_compile_definitions(live_bench PRIVATE NAVMAP_DATA_DIR="${PROJECT_SOURCE_
 add_executable(corrupt_log corrupt_log.cpp)
 target_link_libraries(corrupt_log PRIVATE navmap::navmap navmap_warnings ZLIB::ZLIB)
 target_include_directories(corrupt_log PRIVATE ${PROJECT_SOURCE_DIR}/apps)
+
+# Reading speed of logs and bags through OpenLog (bench/make_long_bag.py makes the bags).
+add_executable(bag_read bag_read.cpp)
+target_link_libraries(bag_read PRIVATE navmap::navmap navmap_warnings)

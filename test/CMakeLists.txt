@@ -105,3 +105,12 @@ target_link_libraries(bag_reader_test PRIVATE navmap::navmap navmap_test_support
 target_compile_definitions(bag_reader_test PRIVATE NAVMAP_BAG_DIR="${navmap_bag_dir}")
 gtest_discover_tests(bag_reader_test DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
                      PROPERTIES FIXTURES_REQUIRED bags)
+# evo (the trajectory tool people use) reads navmap_replay's TUM output of the simulated hall
+# and scores it as navmap_eval does on the same pairs.
+if(NAVMAP_BUILD_APPS)
+  add_test(NAME evo_reads_navmap_trajectories
+           COMMAND ${NAVMAP_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/evo/check_evo.py
+                   $<TARGET_FILE:navmap_replay> $<TARGET_FILE:navmap_eval> ${navmap_bag_dir}/hall.log
+                   ${navmap_bag_dir}/hall.log.truth.tum ${CMAKE_CURRENT_BINARY_DIR}/evo)
+  set_tests_properties(evo_reads_navmap_trajectories PROPERTIES FIXTURES_REQUIRED bags)
+endif()

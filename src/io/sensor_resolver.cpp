@@ -74,11 +74,18 @@ class TopReadings {
       for (auto& [limit, above] : above_stated_) above += r > limit ? 1 : 0;
       if (r > top_) {
         top_ = r;
-        counts_.erase(counts_.begin(), counts_.lower_bound((1.0 - kTopWindow) * top_));
+        const auto end = counts_.lower_bound((1.0 - kTopWindow) * top_);
+        for (auto it = counts_.begin(); it != end; ++it) Unhistogram(it->second);
+        counts_.erase(counts_.begin(), end);
       }
       if (r >= (1.0 - kTopWindow) * top_) {
-        ++counts_[r];
-        if (counts_.size() > kMaxTopValues) counts_.erase(counts_.begin());
+        long& count = counts_[r];
+        if (count > 0) Unhistogram(count);
+        ++histogram_[++count];
+        if (counts_.size() > kMaxTopValues) {
+          Unhistogram(counts_.begin()->second);
+          counts_.erase(counts_.begin());
+        }
       }
     }
   }
@@ -92,10 +99,13 @@ class TopReadings {
         return std::make_pair(band.low_m, "SICK reserved band");
       }
     }
+    // The largest count of a value below the top: the largest count of all, unless only the
+    // top has it, then the next largest.
     const long at_top = counts_.rbegin()->second;
-    long below = 0;
-    for (auto it = std::next(counts_.rbegin()); it != counts_.rend(); ++it) {
-      below = std::max(below, it->second);
+    const auto most = histogram_.rbegin();
+    long below = most->first;
+    if (most->first == at_top && most->second == 1) {
+      below = std::next(most) != histogram_.rend() ? std::next(most)->first : 0;
     }
     if (at_top >= kMinCodeBeams && at_top >= kCodeDominance * std::max(1L, below)) {
       return std::make_pair(top_, "repeated maximum");
@@ -127,7 +137,14 @@ class TopReadings {
   [[nodiscard]] long positive() const { return positive_; }
 
  private:
+  /// One value's count leaves the histogram.
+  void Unhistogram(long count) {
+    const auto it = histogram_.find(count);
+    if (--it->second == 0) histogram_.erase(it);
+  }
+
   std::map<double, long> counts_;  ///< exact values in [(1 - kTopWindow) top, top]
+  std::map<long, long> histogram_;  ///< how many values of counts_ have each count
   double top_ = 0.0;
   long positive_ = 0;
   std::map<double, long> above_stated_;  ///< readings beyond each stated limit seen

@@ -3,7 +3,7 @@
 // the rosbags and mcap packages, and it writes the simulated CARMEN log those tests replay.
 //
 //   navmap_bag_fixture dump LOG OUT.jsonl
-//   navmap_bag_fixture simulate OUT.log
+//   navmap_bag_fixture simulate OUT.log      (and OUT.truth.tum, the true robot poses)
 //
 // One JSON object per scan: stamp [s], angle_min / angle_max [rad] (the first and last beam),
 // range_min / range_max [m] (null: not stated), ranges [m] (null where not finite), status
@@ -72,6 +72,7 @@ int Simulate(const std::string& out_path) {
   std::mt19937_64 rng(7);
   std::normal_distribution<double> noise(0.0, 1.0);
   std::ofstream out(out_path);
+  std::ofstream truth_out(out_path + ".truth.tum");
   out << "# simulated hall, written by navmap_bag_fixture\n";
   navmap::Pose2 odom, last;
   const int steps = 150;
@@ -99,8 +100,12 @@ int Simulate(const std::string& out_path) {
     out << buf << buf;
     std::snprintf(buf, sizeof(buf), " %.6f host %.6f\n", 1000.0 + 0.1 * k, 1000.0 + 0.1 * k);
     out << buf;
+    char tum[160];
+    std::snprintf(tum, sizeof(tum), "%.6f %.9f %.9f 0 0 0 %.12f %.12f\n", 1000.0 + 0.1 * k, truth.x(),
+                  truth.y(), std::sin(truth.theta() / 2), std::cos(truth.theta() / 2));
+    truth_out << tum;
   }
-  return out ? 0 : 1;
+  return out && truth_out ? 0 : 1;
 }
 
 }  // namespace
