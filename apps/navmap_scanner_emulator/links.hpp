@@ -28,9 +28,15 @@ using ErrorCode = boost::system::error_code;
 // already counts a `FLASER 0` line as corrupt).
 class ScanSource {
  public:
-  explicit ScanSource(const std::string& path) : reader_(navmap::io::OpenLog(path)) {
+  ScanSource(const std::string& path, const navmap::io::BagOptions& bag)
+      : reader_(navmap::io::OpenLog(path, Options(bag))) {
     ReadNext();
     if (have_next_) first_stamp_s_ = next_.stamp_s;
+  }
+  static navmap::io::ReaderOptions Options(const navmap::io::BagOptions& bag) {
+    navmap::io::ReaderOptions options;
+    options.bag = bag;
+    return options;
   }
   [[nodiscard]] const navmap::Scan* Peek() const { return have_next_ ? &next_ : nullptr; }
   void Advance() {

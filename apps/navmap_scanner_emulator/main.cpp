@@ -473,7 +473,7 @@ class Server {
 };
 
 int Run(const Options& opt) {
-  ScanSource source(opt.log);
+  ScanSource source(opt.log, opt.bag);
   const navmap::Scan* first = source.Peek();
   if (first == nullptr) throw navmap::ParseError(opt.log, 0, "the log has no scans");
   asio::io_context io;

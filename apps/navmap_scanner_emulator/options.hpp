@@ -6,6 +6,7 @@
 #include <string>
 
 #include "common/cli.hpp"
+#include "common/sensor_flags.hpp"
 #include "navmap/live/lms2xx.hpp"
 
 namespace navmap_scanner_emulator {
@@ -16,6 +17,7 @@ enum class Protocol { kColaA, kColaB, kLms2xx };
 
 struct Options {
   std::string log;
+  navmap::io::BagOptions bag;  // ROS bags: topics and frames
   int port = 2111;         // TCP scanner port
   int odometry_port = -1;  // >= 0: serve the log's odometry as text lines on this port
   Protocol protocol = Protocol::kColaA;
@@ -45,6 +47,8 @@ inline void Usage(FILE* f) {
       "                               [--silent-connections N] [--scans N]\n"
       "                               [--clock log|host] [--clock-restart-after N]\n"
       "                               [--measuring-range-m 8|16|32|80] [--device NAME]\n"
+      "                               [--scan-topic T] [--odom-topic T] [--odom-frame F]\n"
+      "                               [--base-frame F] [--laser-frame F]\n"
       "Serves the scans of LOG as a SICK scanner: LMS1xx/5xx/TiM on 127.0.0.1:N (CoLa A/B,\n"
       "LMDscandata; answers 'sEN LMDscandata 1|0' and 'sRN LMDscandata'), or LMS2xx/PLS on a\n"
       "pseudo-terminal (binary telegrams; answers the continuous-output request 20 24).\n"
@@ -86,6 +90,7 @@ inline void Usage(FILE* f) {
       "                 time of their scan\n"
       "  --clock-restart-after  with --clock host: after N scans the clock starts again near\n"
       "                 zero, as after a power cycle\n");
+  std::fputs(navmap_apps::BagFlagsUsage(), f);
 }
 
 inline long Integer(navmap_apps::ArgParser& args, long min, long max) {
@@ -104,7 +109,8 @@ inline Options ParseArgs(int argc, char** argv) {
   bool serial_flag = false;  // --baud or --measuring-range-m: lms2xx only
   while (args.Next()) {
     const std::string a = args.arg();
-    if (a == "--port") {
+    if (navmap_apps::TakeBagFlag(args, o.bag)) {
+    } else if (a == "--port") {
       o.port = static_cast<int>(Integer(args, 0, 65535));
     } else if (a == "--odometry-port") {
       o.odometry_port = static_cast<int>(Integer(args, 0, 65535));
