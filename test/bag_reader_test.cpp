@@ -135,6 +135,29 @@ TEST_P(BagKindTest, OdometryFromTfAndAChosenScanTopic) {
   EXPECT_LT(MaxPoseGap(log.poses, bag.poses), 1e-3);
 }
 
+// Odometry stamped 30 ms before each scan: each scan's pose is interpolated between the sample
+// before it and the one after it (which the bag holds after the scan), 0.3 of the way; the
+// last scan has none after it and keeps the one before.
+TEST_P(BagKindTest, OdometryIsInterpolatedAtTheScanStamp) {
+  ReaderOptions options;
+  auto log = io::OpenRawCarmenLog(kBags + "/hall.log", options);
+  auto bag = io::OpenLog(Bag("hall-lead", GetParam()), options);
+  std::vector<Pose2> odometry;
+  Scan scan;
+  while (log->Next(scan)) odometry.push_back(*scan.T_odom_robot);
+  std::size_t k = 0;
+  for (; bag->Next(scan); ++k) {
+    ASSERT_LT(k, odometry.size());
+    ASSERT_TRUE(scan.T_odom_robot.has_value()) << k;
+    const Pose2& a = odometry[k];
+    const Pose2& b = k + 1 < odometry.size() ? odometry[k + 1] : odometry[k];
+    const Pose2 expected(a.x() + 0.3 * (b.x() - a.x()), a.y() + 0.3 * (b.y() - a.y()),
+                         a.theta() + 0.3 * WrapAngle(b.theta() - a.theta()));
+    EXPECT_LT(MaxPoseGap({expected}, {*scan.T_odom_robot}), 1e-6) << k;
+  }
+  EXPECT_EQ(k, odometry.size());
+}
+
 INSTANTIATE_TEST_SUITE_P(EveryContainer, BagKindTest, testing::ValuesIn(kKinds),
                          [](const testing::TestParamInfo<std::string>& param) {
                            std::string name = param.param;

@@ -4,7 +4,7 @@ navmap_bag_fixture (JSON lines) into ROS 1 bags (rosbags: chunks stored, bz2, lz
 bags (rosbags: sqlite3, MCAP with chunks stored or zstd) and a lone MCAP file with lz4 chunks
 (Foxglove's mcap writer).
 
-    make_bags.py SCANS.jsonl OUT_PREFIX [--odom odom|tf] [--extra-scan-topic]
+    make_bags.py SCANS.jsonl OUT_PREFIX [--odom odom|tf] [--extra-scan-topic] [--odom-lead S]
 
 writes OUT_PREFIX-ros1.bag, -ros1-bz2.bag, -ros1-lz4.bag, -ros2-sqlite3/, -ros2-mcap/,
 -ros2-mcap-zstd/ and -mcap-lz4.mcap.
@@ -132,7 +132,7 @@ class Messages:
                 covariance=np.zeros(36)))
 
 
-def stream(scans, m, odom, extra_scan_topic):
+def stream(scans, m, odom, extra_scan_topic, lead=0.0):
     """(topic, type, receive time ns, serialized bytes) in writing order."""
     first = scans[0]['stamp']
     statics = [m.transform(first, 'base_link', 'laser', scans[0]['sensor'])]
@@ -144,11 +144,14 @@ def stream(scans, m, odom, extra_scan_topic):
         sec, nsec = stamp_of(s['stamp'])
         ns = sec * 10**9 + nsec
         if s['odom'] is not None:
+            t = s['stamp'] - lead
+            osec, onsec = stamp_of(t)
+            ons = osec * 10**9 + onsec
             if odom == 'odom':
-                yield '/odom', m.Odometry.__msgtype__, ns, m.serialize(m.odometry(s['stamp'], s['odom'], k))
+                yield '/odom', m.Odometry.__msgtype__, ons, m.serialize(m.odometry(t, s['odom'], k))
             else:
-                msg = m.tf([m.transform(s['stamp'], 'odom', 'base_footprint', s['odom'])])
-                yield '/tf', m.TFMessage.__msgtype__, ns, m.serialize(msg)
+                msg = m.tf([m.transform(t, 'odom', 'base_footprint', s['odom'])])
+                yield '/tf', m.TFMessage.__msgtype__, ons, m.serialize(msg)
         yield '/scan', m.LaserScan.__msgtype__, ns, m.serialize(m.scan(s, k))
         if extra_scan_topic:
             yield '/scan_rear', m.LaserScan.__msgtype__, ns, m.serialize(m.scan(s, k, 'rear_laser'))
@@ -162,7 +165,7 @@ def ros1_typestore():
     return ts
 
 
-def write_ros1(path, scans, compression, odom, extra):
+def write_ros1(path, scans, compression, odom, extra, lead):
     ts = ros1_typestore()
     m = Messages(ts, ros1=True)
     path.unlink(missing_ok=True)
@@ -172,13 +175,13 @@ def write_ros1(path, scans, compression, odom, extra):
         writer.set_compression(compression)
     with writer:
         conns = {}
-        for topic, msgtype, ns, data in stream(scans, m, odom, extra):
+        for topic, msgtype, ns, data in stream(scans, m, odom, extra, lead):
             if topic not in conns:
                 conns[topic] = writer.add_connection(topic, msgtype, typestore=ts)
             writer.write(conns[topic], ns, data)
 
 
-def write_ros2(path, scans, storage, zstd_chunks, odom, extra):
+def write_ros2(path, scans, storage, zstd_chunks, odom, extra, lead):
     ts = get_typestore(Stores.ROS2_HUMBLE)
     m = Messages(ts, ros1=False)
     shutil.rmtree(path, ignore_errors=True)
@@ -187,13 +190,13 @@ def write_ros2(path, scans, storage, zstd_chunks, odom, extra):
         writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
     with writer:
         conns = {}
-        for topic, msgtype, ns, data in stream(scans, m, odom, extra):
+        for topic, msgtype, ns, data in stream(scans, m, odom, extra, lead):
             if topic not in conns:
                 conns[topic] = writer.add_connection(topic, msgtype, typestore=ts)
             writer.write(conns[topic], ns, data)
 
 
-def write_mcap_lz4(path, scans, odom, extra):
+def write_mcap_lz4(path, scans, odom, extra, lead):
     from mcap.writer import CompressionType, Writer
     ts = get_typestore(Stores.ROS2_HUMBLE)
     m = Messages(ts, ros1=False)
@@ -201,7 +204,7 @@ def write_mcap_lz4(path, scans, odom, extra):
         writer = Writer(f, compression=CompressionType.LZ4, chunk_size=64 * 1024)
         writer.start(profile='ros2', library='navmap test fixtures')
         channels = {}
-        for seq, (topic, msgtype, ns, data) in enumerate(stream(scans, m, odom, extra)):
+        for seq, (topic, msgtype, ns, data) in enumerate(stream(scans, m, odom, extra, lead)):
             if topic not in channels:
                 schema = writer.register_schema(
                     name=msgtype, encoding='ros2msg',
@@ -219,18 +222,19 @@ def main():
     parser.add_argument('prefix')
     parser.add_argument('--odom', choices=['odom', 'tf'], default='odom')
     parser.add_argument('--extra-scan-topic', action='store_true')
+    parser.add_argument('--odom-lead', type=float, default=0.0)
     args = parser.parse_args()
     with open(args.scans) as f:
         scans = [json.loads(line) for line in f if line.strip()]
     prefix = args.prefix
-    o, e = args.odom, args.extra_scan_topic
-    write_ros1(Path(prefix + '-ros1.bag'), scans, None, o, e)
-    write_ros1(Path(prefix + '-ros1-bz2.bag'), scans, Writer1.CompressionFormat.BZ2, o, e)
-    write_ros1(Path(prefix + '-ros1-lz4.bag'), scans, Writer1.CompressionFormat.LZ4, o, e)
-    write_ros2(Path(prefix + '-ros2-sqlite3'), scans, StoragePlugin.SQLITE3, False, o, e)
-    write_ros2(Path(prefix + '-ros2-mcap'), scans, StoragePlugin.MCAP, False, o, e)
-    write_ros2(Path(prefix + '-ros2-mcap-zstd'), scans, StoragePlugin.MCAP, True, o, e)
-    write_mcap_lz4(Path(prefix + '-mcap-lz4.mcap'), scans, o, e)
+    o, e, lead = args.odom, args.extra_scan_topic, args.odom_lead
+    write_ros1(Path(prefix + '-ros1.bag'), scans, None, o, e, lead)
+    write_ros1(Path(prefix + '-ros1-bz2.bag'), scans, Writer1.CompressionFormat.BZ2, o, e, lead)
+    write_ros1(Path(prefix + '-ros1-lz4.bag'), scans, Writer1.CompressionFormat.LZ4, o, e, lead)
+    write_ros2(Path(prefix + '-ros2-sqlite3'), scans, StoragePlugin.SQLITE3, False, o, e, lead)
+    write_ros2(Path(prefix + '-ros2-mcap'), scans, StoragePlugin.MCAP, False, o, e, lead)
+    write_ros2(Path(prefix + '-ros2-mcap-zstd'), scans, StoragePlugin.MCAP, True, o, e, lead)
+    write_mcap_lz4(Path(prefix + '-mcap-lz4.mcap'), scans, o, e, lead)
     print(f'make_bags.py: {len(scans)} scans into {prefix}-*')
 
 

@@ -19,3 +19,4 @@ run("${FIXTURE}" dump "${DATA}/sena_telecom_one_loop.rawlog" "${OUT}/sena.jsonl"
 run("${PYTHON}" "${here}/make_bags.py" "${OUT}/sena.jsonl" "${OUT}/sena")
 run("${PYTHON}" "${here}/make_bags.py" "${OUT}/hall.jsonl" "${OUT}/hall")
 run("${PYTHON}" "${here}/make_bags.py" "${OUT}/hall.jsonl" "${OUT}/hall-tf" --odom tf --extra-scan-topic)
+run("${PYTHON}" "${here}/make_bags.py" "${OUT}/hall.jsonl" "${OUT}/hall-lead" --odom-lead 0.03)
