@@ -1,6 +1,12 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# The Python test environment (scripts/install-deps): rosbags and mcap write the test bags
+# (into navmap_bag_dir), evo reads navmap's trajectories.
+set(NAVMAP_TEST_PYTHON "${PROJECT_SOURCE_DIR}/build/venv/bin/python" CACHE FILEPATH
+    "The Python of the test environment (scripts/install-deps)")
+set(navmap_bag_dir ${CMAKE_CURRENT_BINARY_DIR}/bags)
+
 # Test support: generators and metrics shared by the tests.
 add_library(navmap_test_support INTERFACE)
 target_include_directories(navmap_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -90,11 +96,8 @@ endif()
 # ROS bags written by third-party writers (rosbags, mcap) in the Python test environment of
 # scripts/install-deps, from the shipped rawlog and a simulated CARMEN log: the bag_fixtures
 # test makes them before the tests that read them, and fails when the environment is missing.
-set(NAVMAP_TEST_PYTHON "${PROJECT_SOURCE_DIR}/build/venv/bin/python" CACHE FILEPATH
-    "The Python of the test environment (scripts/install-deps)")
 add_executable(navmap_bag_fixture bags/bag_fixture.cpp)
 target_link_libraries(navmap_bag_fixture PRIVATE navmap::navmap navmap_warnings)
-set(navmap_bag_dir ${CMAKE_CURRENT_BINARY_DIR}/bags)
 add_test(NAME bag_fixtures COMMAND ${CMAKE_COMMAND} -DPYTHON=${NAVMAP_TEST_PYTHON}
          -DFIXTURE=$<TARGET_FILE:navmap_bag_fixture> -DDATA=${PROJECT_SOURCE_DIR}/data
          -DOUT=${navmap_bag_dir} -P ${CMAKE_CURRENT_SOURCE_DIR}/bags/make_fixtures.cmake)

@@ -37,3 +37,11 @@ add_test(NAME shared_repro
           ${PROJECT_SOURCE_DIR}/../shared/repro ${CMAKE_BINARY_DIR}/apps
           $<TARGET_FILE:load_map> ${sanitized})
 set_tests_properties(shared_repro PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+
+# The tools on ROS bags (made by the bag_fixtures test, in test/CMakeLists.txt).
+add_test(NAME bags_cli
+  COMMAND ${CMAKE_COMMAND} -DREPLAY=$<TARGET_FILE:navmap_replay> -DSEGMENT=$<TARGET_FILE:navmap_segment>
+          -DLOG=${PROJECT_SOURCE_DIR}/data/sena_telecom_one_loop.rawlog -DBAGS=${navmap_bag_dir}
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR} -DPYTHON=${NAVMAP_TEST_PYTHON}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/bags_cli.cmake)
+set_tests_properties(bags_cli PROPERTIES TIMEOUT 120 FIXTURES_REQUIRED bags)
