@@ -157,6 +157,16 @@ def stream(scans, m, odom, extra_scan_topic, lead=0.0):
             yield '/scan_rear', m.LaserScan.__msgtype__, ns, m.serialize(m.scan(s, k, 'rear_laser'))
 
 
+def write_rosbags(writer, ts, messages):
+    """Writes (topic, type, receive time, bytes) with a rosbags writer, one connection a topic."""
+    with writer:
+        conns = {}
+        for topic, msgtype, ns, data in messages:
+            if topic not in conns:
+                conns[topic] = writer.add_connection(topic, msgtype, typestore=ts)
+            writer.write(conns[topic], ns, data)
+
+
 def ros1_typestore():
     ts = get_typestore(Stores.ROS1_NOETIC)
     if 'tf2_msgs/msg/TFMessage' not in ts.types:  # not in rosbags' Noetic store
@@ -173,12 +183,7 @@ def write_ros1(path, scans, compression, odom, extra, lead):
     writer.chunk_threshold = 32 * 1024  # many chunks, as a long recording has
     if compression:
         writer.set_compression(compression)
-    with writer:
-        conns = {}
-        for topic, msgtype, ns, data in stream(scans, m, odom, extra, lead):
-            if topic not in conns:
-                conns[topic] = writer.add_connection(topic, msgtype, typestore=ts)
-            writer.write(conns[topic], ns, data)
+    write_rosbags(writer, ts, stream(scans, m, odom, extra, lead))
 
 
 def write_ros2(path, scans, storage, zstd_chunks, odom, extra, lead):
@@ -188,12 +193,7 @@ def write_ros2(path, scans, storage, zstd_chunks, odom, extra, lead):
     writer = Writer2(path, version=8, storage_plugin=storage)
     if zstd_chunks:
         writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
-    with writer:
-        conns = {}
-        for topic, msgtype, ns, data in stream(scans, m, odom, extra, lead):
-            if topic not in conns:
-                conns[topic] = writer.add_connection(topic, msgtype, typestore=ts)
-            writer.write(conns[topic], ns, data)
+    write_rosbags(writer, ts, stream(scans, m, odom, extra, lead))
 
 
 def write_mcap_lz4(path, scans, odom, extra, lead):
