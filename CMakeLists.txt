@@ -114,6 +114,9 @@ if(NAVMAP_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
 
+# The Python bindings (NAVMAP_BUILD_PYTHON, python/CMakeLists.txt).
+add_subdirectory(python)
+
 # Install and export: find_package(navmap) + target_link_libraries(app navmap::navmap).
 install(TARGETS navmap navmap_asio EXPORT navmapTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -1,0 +1,117 @@
+"""Mapping from Python against navmap_replay."""
+
+import math
+import subprocess
+import threading
+
+import numpy as np
+import pytest
+
+import navmap
+from conftest import REPLAY_TOOL
+
+
+def read_tum_by_hand(path):
+    """stamp, x, y, yaw of each line (planar quaternions, as navmap writes them)."""
+    rows = []
+    for line in open(path):
+        if line.strip() and not line.startswith("#"):
+            t, x, y, _z, _qx, _qy, qz, qw = map(float, line.split())
+            rows.append((t, x, y, 2.0 * math.atan2(qz, qw)))
+    return np.array(rows)
+
+
+@pytest.fixture(scope="module")
+def replay(sena_log, tmp_path_factory):
+    out = tmp_path_factory.mktemp("replay")
+    done = subprocess.run([str(REPLAY_TOOL), sena_log, "--trajectory", str(out / "replay.tum"),
+                           "--map", str(out / "replay.json"), "--no-progress"],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stdout + done.stderr
+    return out
+
+
+@pytest.fixture(scope="module")
+def mapped(sena_log):
+    mapper = navmap.IncrementalMapper()
+    steps, stamps = [], []
+    for scan in navmap.open_log(sena_log):
+        steps.append(mapper.process(scan))
+        stamps.append(scan.stamp_s)
+    return mapper, steps, stamps
+
+
+def test_trajectory_equals_navmap_replay(replay, mapped):
+    _, steps, stamps = mapped
+    expected = read_tum_by_hand(replay / "replay.tum")
+    assert expected.shape == (225, 4) and len(steps) == 225
+    got = np.array([(t, s.T_map_robot.x, s.T_map_robot.y, s.T_map_robot.theta)
+                    for t, s in zip(stamps, steps)])
+    assert np.max(np.abs(got[:, 0] - expected[:, 0])) <= 1e-6  # stamps: 6 decimals
+    assert np.max(np.abs(got[:, 1:3] - expected[:, 1:3])) <= 1e-9
+    dtheta = np.angle(np.exp(1j * (got[:, 3] - expected[:, 3])))
+    assert np.max(np.abs(dtheta)) <= 1e-9
+    # and written by the same writer, the files are the same bytes
+    np.testing.assert_allclose(navmap.read_tum(str(replay / "replay.tum")), expected, atol=1e-12)
+
+
+def test_written_trajectory_and_map_are_navmap_replays(replay, mapped, tmp_path):
+    mapper, steps, stamps = mapped
+    navmap.write_tum(str(tmp_path / "py.tum"), [(t, s.T_map_robot) for t, s in zip(stamps, steps)])
+    assert (tmp_path / "py.tum").read_bytes() == (replay / "replay.tum").read_bytes()
+    mapper.map.save(str(tmp_path / "py.json"))
+    assert (tmp_path / "py.json").read_bytes() == (replay / "replay.json").read_bytes()
+
+
+def test_step_results(mapped):
+    mapper, steps, _ = mapped
+    assert mapper.scans == 225
+    assert steps[0].prediction == "first-scan" and not steps[0].match.usable
+    matched = sum(s.match.usable for s in steps)
+    assert matched > 200
+    step = steps[100]
+    assert step.match.covariance.shape == (3, 3)
+    assert step.match.inliers <= step.match.scan_points
+    assert 0.0 <= step.match.inlier_fraction <= 1.0
+    assert step.segments > 0 and step.t_match_ms >= 0.0
+    assert len(mapper.map) > 20
+
+
+def test_presegmented_scans_give_the_same_steps(sena_scans):
+    # Process(scan, segments) with the segments the mapper's own segmenter would give
+    a = navmap.IncrementalMapper(segmenter={"algorithm": "lt"})
+    b = navmap.IncrementalMapper(segmenter={"algorithm": "lt"})
+    lt = navmap.LtSegmenter()
+    for scan in sena_scans[:30]:
+        sa = a.process(scan)
+        sb = b.process(scan, lt.run(scan).segments)
+        assert sa.T_map_robot == sb.T_map_robot
+
+
+def test_process_releases_the_gil(sena_scans):
+    mapper = navmap.IncrementalMapper()
+    done = threading.Event()
+    ticks = 0
+
+    def work():
+        for scan in sena_scans[:60]:
+            mapper.process(scan)
+        done.set()
+
+    worker = threading.Thread(target=work)
+    worker.start()
+    while not done.is_set():
+        ticks += 1
+    worker.join()
+    assert mapper.scans == 60
+    assert ticks > 1000  # this thread kept running while the other one mapped
+
+
+def test_mapper_parameters():
+    mapper = navmap.IncrementalMapper(correlator={"matcher": "point-point"}, use_odometry=False)
+    assert mapper.params.correlator.matcher == "point-point"
+    assert mapper.params.use_odometry is False
+    p = navmap.MapperParams()
+    p.segmenter.algorithm = "sef"
+    p.map.merge_gap_m = 0.5
+    assert navmap.IncrementalMapper(p).params.map.merge_gap_m == 0.5
