@@ -3,8 +3,8 @@
 /// Parameter structs as Python classes, generated from their tables (navmap/params/table.hpp):
 /// every field is a property of the same name (a number, a bool, a choice as its text such as
 /// "iepf", a nested struct, None for an empty optional), and every class takes its fields as
-/// keyword arguments, nested ones as objects or dicts:
-/// `IepfParams(merge=False, distance={"base_m": 0.05})`. An unknown field is a TypeError; the
+/// keyword arguments, nested ones as objects or dicts (a dict changes the fields it names and
+/// keeps the others): `IepfParams(merge=False, distance={"base_m": 0.05})`. An unknown field is a TypeError; the
 /// rules are checked where C++ checks them (the component's constructor, or validate()), so a
 /// broken one raises ValueError with the C++ message.
 
@@ -115,7 +115,16 @@ void DefField(C& cls, const F& f) {
     using T = std::decay_t<decltype(std::declval<S&>().*member)>;
     cls.def_property(
         f.name, [member](S& s) -> T& { return s.*member; },
-        [member](S& s, const py::object& v) { s.*member = ParamsFrom<T>(v, py::dict()); },
+        [member](S& s, const py::object& v) {
+          // A dict changes the fields it names and keeps the others (the owner's defaults).
+          if (!py::isinstance<py::dict>(v)) {
+            s.*member = ParamsFrom<T>(v, py::dict());
+            return;
+          }
+          T t = s.*member;
+          Assign(t, v.cast<py::dict>());
+          s.*member = t;
+        },
         (std::string(f.help) + " (" + ParamsName<T>::value + ")").c_str());
   } else if constexpr (std::is_same_v<F, params::FlagField<S>>) {
     cls.def_property(

@@ -41,7 +41,8 @@ def test_queries_on_a_small_map(room):
     assert all(s.id == i for i, s in enumerate(room.segments))
     assert room.num_points > 100 and room.num_visibility_polygons == 1
     polygon = room.visibility_polygons()[0]
-    assert polygon.vertices.shape[1] == 2 and polygon.T_map_sensor == navmap.Pose2(1, 0, math.pi / 2)
+    assert polygon.vertices.shape[1] == 2
+    assert polygon.T_map_sensor.to_tuple() == pytest.approx((1.0, 0.0, math.pi / 2))  # float
     corners = [s for s in room.segments if s.start_kind == "corner" or s.end_kind == "corner"]
     assert corners and room.polygons()
     assert room.nearest_point((1.0, 1.98), 0.1) is not None
