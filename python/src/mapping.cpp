@@ -24,8 +24,8 @@ struct Mapper {
 void BindResults(py::module_& m) {
   py::class_<MatchResult>(m, "MatchResult", "The outcome of one scan-to-map correlation.")
       .def_property_readonly("status", [](const MatchResult& r) { return ToString(r.status); },
-                             "converged, degenerate, too few matches, rejected by prior, empty "
-                             "map or invalid input (see usable)")
+                             "converged, degenerate, too-few-matches, rejected-by-prior, "
+                             "empty-map or invalid-input (see usable)")
       .def_readonly("T_map_sensor", &MatchResult::T_map_sensor, "the estimate (the guess if unusable)")
       .def_property_readonly(
           "covariance", [](const MatchResult& r) { return MatrixArray<3>(r.covariance); },
