@@ -69,25 +69,33 @@ def python_segment_us(navmap, scans, algorithm, min_time_s, to_array):
             return (now - start) / calls * 1e6
 
 
-def replay_wall_s(build):
-    """navmap_replay's own wall time [s] for the shipped log."""
+def replay_times(build):
+    """navmap_replay's own wall time [s] (the time it prints, 10 ms resolution), its median
+    time per scan [ms], and the wall time of its process as timed from here [s]."""
+    start = time.perf_counter()
     done = subprocess.run([str(build / "apps" / "navmap_replay"), str(LOG), "--no-progress"],
                           check=True, capture_output=True, text=True)
-    match = re.search(r"wall time ([0-9.]+) s", done.stdout)
-    if not match:
+    process_s = time.perf_counter() - start
+    wall = re.search(r"wall time ([0-9.]+) s", done.stdout)
+    median = re.search(r"time per scan [^:]*: median ([0-9.]+) ms", done.stdout)
+    if not wall or not median:
         sys.exit("navmap_replay printed no wall time:\n" + done.stdout)
-    return float(match.group(1))
+    return float(wall.group(1)), float(median.group(1)), process_s
 
 
-def python_map_s(navmap):
-    """Wall time [s] of reading and mapping the shipped log from Python."""
+def python_map_times(navmap):
+    """Wall time [s] of reading and mapping the shipped log from Python, and the median time
+    of one process() call as timed from Python [ms]."""
     start = time.perf_counter()
     mapper = navmap.IncrementalMapper()
+    per_scan = []
     for scan in navmap.open_log(str(LOG)):
+        t0 = time.perf_counter()
         mapper.process(scan)
+        per_scan.append(time.perf_counter() - t0)
     elapsed = time.perf_counter() - start
     assert mapper.scans == 225
-    return elapsed
+    return elapsed, statistics.median(per_scan) * 1e3
 
 
 def machine():
@@ -131,16 +139,24 @@ def main():
               f"{p / c:.2f}x ({a / c:.2f}x) {verdict}")
 
     print(f"\nmapping the shipped log (225 scans), median of {args.repetitions} runs [s]")
-    replay, python = [], []
+    replay, replay_median, replay_process, python, python_median = [], [], [], [], []
     for _ in range(args.repetitions):
-        replay.append(replay_wall_s(build))
-        python.append(python_map_s(navmap))
+        wall, median, process = replay_times(build)
+        replay.append(wall)
+        replay_median.append(median)
+        replay_process.append(process)
+        wall, median = python_map_times(navmap)
+        python.append(wall)
+        python_median.append(median)
     r, p = statistics.median(replay), statistics.median(python)
-    print(f"navmap_replay {r:.3f}  Python {p:.3f}  ratio {p / r:.3f} (target <= 1.1: "
+    print(f"navmap_replay {r:.3f} (its own wall time; the process {statistics.median(replay_process):.3f})"
+          f"  Python {p:.3f}  ratio {p / r:.3f} (target <= 1.1: "
           f"{'met' if p <= 1.1 * r else 'MISSED'})")
     print(f"  runs: navmap_replay {', '.join(f'{v:.3f}' for v in replay)}; "
           f"Python {', '.join(f'{v:.3f}' for v in python)}")
-
+    print(f"  median per scan [ms]: navmap_replay {statistics.median(replay_median):.3f} "
+          f"(segmentation + correlation + map update), Python process() "
+          f"{statistics.median(python_median):.3f} (the call, as timed from Python)")
 
 if __name__ == "__main__":
     main()
