@@ -4,6 +4,9 @@ build/venv/bin/python -m pytest python/tests"""
 
 import os
 import pathlib
+import sys
+import threading
+import time
 
 import pytest
 
@@ -37,3 +40,22 @@ def sena_scans(sena_log):
     scans = list(navmap.open_log(sena_log))
     assert len(scans) == SENA_SCANS
     return scans
+
+
+def ticks_while(work):
+    """Runs work() in another thread and counts how often this thread ran meanwhile. The
+    switch interval is made long, so the GIL changes hands only when a thread releases it:
+    this thread after each tick, the worker only inside a call that releases it."""
+    ticks = 0
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(5.0)
+    try:
+        worker = threading.Thread(target=work)
+        worker.start()
+        while worker.is_alive():
+            ticks += 1
+            time.sleep(0)  # hands the GIL back to the worker
+        worker.join()
+    finally:
+        sys.setswitchinterval(interval)
+    return ticks

@@ -5,7 +5,7 @@ import math
 import pytest
 
 import navmap
-from conftest import SENA_SCANS
+from conftest import SENA_SCANS, ticks_while
 
 
 def test_reads_the_shipped_rawlog(sena_log):
@@ -65,3 +65,10 @@ def test_carmen_log(tmp_path):
     scans = list(reader)
     assert len(scans) == 5 and len(scans[0]) == 181
     assert scans[3].odometry.x == pytest.approx(0.3)
+
+
+def test_reading_releases_the_gil(sena_log):
+    scans = []
+    ticks = ticks_while(lambda: scans.extend(navmap.open_log(sena_log)))
+    assert len(scans) == SENA_SCANS
+    assert ticks >= SENA_SCANS // 2  # about one a scan: the reader ran without the GIL

@@ -2,13 +2,12 @@
 
 import math
 import subprocess
-import threading
 
 import numpy as np
 import pytest
 
 import navmap
-from conftest import REPLAY_TOOL
+from conftest import REPLAY_TOOL, ticks_while
 
 
 def read_tum_by_hand(path):
@@ -90,21 +89,9 @@ def test_presegmented_scans_give_the_same_steps(sena_scans):
 
 def test_process_releases_the_gil(sena_scans):
     mapper = navmap.IncrementalMapper()
-    done = threading.Event()
-    ticks = 0
-
-    def work():
-        for scan in sena_scans[:60]:
-            mapper.process(scan)
-        done.set()
-
-    worker = threading.Thread(target=work)
-    worker.start()
-    while not done.is_set():
-        ticks += 1
-    worker.join()
+    ticks = ticks_while(lambda: [mapper.process(scan) for scan in sena_scans[:60]])
     assert mapper.scans == 60
-    assert ticks > 1000  # this thread kept running while the other one mapped
+    assert ticks >= 30  # about one a scan: process() ran without the GIL
 
 
 def test_mapper_parameters():
