@@ -69,10 +69,12 @@ void BindPose(py::module_& m) {
       .def("to_tuple", [](const Pose2& p) { return py::make_tuple(p.x(), p.y(), p.theta()); })
       .def("__iter__",
            [](const Pose2& p) { return py::iter(py::make_tuple(p.x(), p.y(), p.theta())); })
-      .def("__eq__",
-           [](const Pose2& a, const Pose2& b) {
-             return a.x() == b.x() && a.y() == b.y() && a.theta() == b.theta();
-           })
+      .def(
+          "__eq__",
+          [](const Pose2& a, const Pose2& b) {
+            return a.x() == b.x() && a.y() == b.y() && a.theta() == b.theta();
+          },
+          py::is_operator())
       .def("__repr__", &PoseRepr)
       .def("__copy__", [](const Pose2& p) { return p; })
       .def("__deepcopy__", [](const Pose2& p, const py::object&) { return p; });
