@@ -123,3 +123,21 @@ def test_unwritable_files_raise_navmap_error(tmp_path):
         navmap.NavMap().save(str(tmp_path / "no" / "such" / "dir.json"))
     with pytest.raises(navmap.Error):
         navmap.write_tum(str(tmp_path / "no" / "t.tum"), [])
+
+
+def test_bad_sensor_data_is_counted_not_raised():
+    # NaN, negative and far readings are classified; beams beyond the limits are set aside
+    ranges = [1.0, float("nan"), -1.0, 5000.0] + [2.0] * 50
+    angles = [0.01 * k for k in range(len(ranges))]
+    angles[5] = 1e6  # no scanner has such a beam
+    scan = navmap.Scan(ranges, angles, sensor=navmap.SensorModel(max_range_m=30.0))
+    assert not scan.consistent()
+    mapper = navmap.IncrementalMapper()
+    step = mapper.process(scan)
+    assert step.sanitized == 1 and step.prediction == "first-scan"
+    result = navmap.segment(scan)
+    assert result.diagnostics.invalid_beams.not_finite == 1
+    assert result.diagnostics.invalid_beams.non_positive == 1
+    assert result.diagnostics.invalid_beams.max_range == 1
+    empty = navmap.Scan([], [])
+    assert len(navmap.segment(empty)) == 0 and mapper.process(empty).segments == 0
