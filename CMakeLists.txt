@@ -12,6 +12,14 @@ option(NAVMAP_BUILD_BENCH "Build the Google Benchmark programs" OFF)
 option(NAVMAP_BUILD_FUZZERS "Build the libFuzzer targets (clang; the fuzz preset)" OFF)
 option(BUILD_SHARED_LIBS "Build navmap as a shared library" ON)
 
+# The Python test environment that scripts/install-deps makes (rosbags and mcap write the test
+# bags, evo reads navmap's trajectories, numpy and pytest run the bindings' tests); the Python
+# bindings are built for it.
+set(NAVMAP_TEST_PYTHON "${PROJECT_SOURCE_DIR}/build/venv/bin/python" CACHE FILEPATH
+    "The Python of the test environment (scripts/install-deps)")
+# Where the bag_fixtures test (test/CMakeLists.txt) writes the test bags, with that Python.
+set(navmap_bag_dir ${PROJECT_BINARY_DIR}/test/bags)
+
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 

@@ -5,9 +5,7 @@
 # development files are found; the asan and fuzz presets turn it off (an ASan module cannot load
 # into a plain python).
 
-# The interpreter of the Python tests (scripts/install-deps makes this venv).
-set(NAVMAP_TEST_PYTHON "${PROJECT_SOURCE_DIR}/build/venv/bin/python" CACHE FILEPATH
-    "Python interpreter of the Python tests (with numpy and pytest)")
+# NAVMAP_TEST_PYTHON: the interpreter of the Python tests (top-level CMakeLists.txt).
 
 set(navmap_python_found OFF)
 if(NOT DEFINED NAVMAP_BUILD_PYTHON OR NAVMAP_BUILD_PYTHON)

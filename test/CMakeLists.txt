@@ -1,11 +1,6 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# The Python test environment (scripts/install-deps): rosbags and mcap write the test bags
-# (into navmap_bag_dir), evo reads navmap's trajectories.
-set(NAVMAP_TEST_PYTHON "${PROJECT_SOURCE_DIR}/build/venv/bin/python" CACHE FILEPATH
-    "The Python of the test environment (scripts/install-deps)")
-set(navmap_bag_dir ${CMAKE_CURRENT_BINARY_DIR}/bags)
 
 # Test support: generators and metrics shared by the tests.
 add_library(navmap_test_support INTERFACE)

@@ -105,7 +105,9 @@ void BindReports(py::module_& m) {
       .def_readonly("corrupt", &D::corrupt, "records that could not be parsed, skipped")
       .def_readonly("truncated", &D::truncated)
       .def_readonly("ignored", &D::ignored, "records skipped by type: {name: count}")
-      .def_readonly("messages", &D::messages, "the first error messages, 'file:line: what'");
+      .def_readonly("messages", &D::messages, "the first error messages, 'file:line: what'")
+      .def_readonly("notes", &D::notes,
+                    "facts that are not errors: for a bag, the topics and frames read");
   using R = io::SensorReport;
   const auto source = [](io::ValueSource R::*f) {
     return [f](const R& r) { return io::ToString(r.*f); };

@@ -5,7 +5,7 @@
 add_executable(navmap_python_segment_dump segment_dump.cpp)
 target_link_libraries(navmap_python_segment_dump PRIVATE navmap::navmap navmap_warnings)
 
-set(navmap_pytests test_segment test_mapper test_map test_log test_errors test_eval test_readme)
+set(navmap_pytests test_segment test_mapper test_map test_log test_bags test_errors test_eval test_readme)
 foreach(t IN LISTS navmap_pytests)
   add_test(NAME python_${t}
            COMMAND ${CMAKE_COMMAND}
@@ -18,5 +18,10 @@ foreach(t IN LISTS navmap_pytests)
                    -DREPLAY_TOOL=$<TARGET_FILE:navmap_replay>
                    -DDUMP_TOOL=$<TARGET_FILE:navmap_python_segment_dump>
                    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/${t}
+                   -DBAG_DIR=${navmap_bag_dir}
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/run_pytest.cmake)
 endforeach()
+# test_bags reads the bags that the bag_fixtures test writes (test/CMakeLists.txt).
+if(TARGET bag_reader_test)
+  set_tests_properties(python_test_bags PROPERTIES FIXTURES_REQUIRED bags)
+endif()

@@ -23,6 +23,7 @@ README = _path("NAVMAP_README", ROOT / "README.md")
 SEGMENT_TOOL = _path("NAVMAP_SEGMENT_TOOL", BUILD / "apps" / "navmap_segment")
 REPLAY_TOOL = _path("NAVMAP_REPLAY_TOOL", BUILD / "apps" / "navmap_replay")
 SEGMENT_DUMP = _path("NAVMAP_SEGMENT_DUMP", BUILD / "python" / "tests" / "navmap_python_segment_dump")
+BAG_DIR = _path("NAVMAP_BAG_DIR", BUILD / "test" / "bags")
 SENA_LOG = DATA_DIR / "sena_telecom_one_loop.rawlog"
 SENA_SCANS = 225
 

@@ -17,6 +17,7 @@ set(ENV{NAVMAP_README} "${README}")
 set(ENV{NAVMAP_SEGMENT_TOOL} "${SEGMENT_TOOL}")
 set(ENV{NAVMAP_REPLAY_TOOL} "${REPLAY_TOOL}")
 set(ENV{NAVMAP_SEGMENT_DUMP} "${DUMP_TOOL}")
+set(ENV{NAVMAP_BAG_DIR} "${BAG_DIR}")
 file(MAKE_DIRECTORY "${WORK_DIR}")
 execute_process(COMMAND "${PYTHON}" -m pytest -q -rs -p no:cacheprovider
                         "--basetemp=${WORK_DIR}/tmp" "${TEST_FILE}"
