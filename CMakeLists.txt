@@ -26,6 +26,12 @@ find_package(mrpt-poses REQUIRED)
 # tracker) does not need it.
 find_package(Boost 1.74 REQUIRED)
 find_package(Threads REQUIRED)
+# ROS 2 bags: sqlite3 storage, metadata.yaml, MCAP chunk compression.
+find_package(SQLite3 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(zstd REQUIRED IMPORTED_TARGET libzstd)
+pkg_check_modules(lz4 REQUIRED IMPORTED_TARGET liblz4)
 
 # Warnings for our own targets only.
 add_library(navmap_warnings INTERFACE)
@@ -37,6 +43,11 @@ add_library(navmap
   src/io/carmen_reader.cpp
   src/io/text_input.cpp
   src/io/sensor_resolver.cpp
+  src/io/bag/decompress.cpp
+  src/io/bag/mcap_storage.cpp
+  src/io/bag/sqlite_storage.cpp
+  src/io/bag/ros2_metadata.cpp
+  src/io/bag/ros2_bag.cpp
   src/sim/simulator.cpp
   src/eval/relations.cpp
   src/eval/odometry_noise.cpp
@@ -61,7 +72,8 @@ target_include_directories(navmap PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(navmap
   PUBLIC Eigen3::Eigen
-  PRIVATE $<BUILD_INTERFACE:navmap_warnings> Ceres::ceres ZLIB::ZLIB)
+  PRIVATE $<BUILD_INTERFACE:navmap_warnings> Ceres::ceres ZLIB::ZLIB
+          SQLite::SQLite3 yaml-cpp PkgConfig::zstd PkgConfig::lz4)
 # MRPT rawlogs are read by navmap_rawlog_reader, a program libnavmap starts for each rawlog
 # (src/io/rawlog_reader.cpp): MRPT's deserialiser can crash or allocate gigabytes on a bad file,
 # and must not do it in the host process. libnavmap itself does not link MRPT.

@@ -86,3 +86,21 @@ if(NAVMAP_BUILD_APPS)
     NAVMAP_REPLAY_BIN="$<TARGET_FILE:navmap_replay>")
   add_dependencies(live_test navmap_live navmap_scanner_emulator navmap_replay)
 endif()
+
+# ROS 2 storage (sqlite3, MCAP) on bags written by the third-party writers: the fixtures are
+# made by test/bags/storage_fixtures.py with the Python of scripts/install-deps (rosbags, mcap).
+set(NAVMAP_TEST_PYTHON "${PROJECT_SOURCE_DIR}/build/venv/bin/python" CACHE FILEPATH
+    "The Python with rosbags and mcap that writes the bag fixtures (scripts/install-deps)")
+set(navmap_bag_fixtures ${CMAKE_CURRENT_BINARY_DIR}/bag_fixtures)
+add_test(NAME bag_storage_fixtures
+  COMMAND sh -c "test -x \"$0\" || { echo \"$0: not found: run scripts/install-deps\" >&2; exit 1; }; exec \"$0\" \"$1\" \"$2\""
+          ${NAVMAP_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/bags/storage_fixtures.py
+          ${navmap_bag_fixtures})
+set_tests_properties(bag_storage_fixtures PROPERTIES FIXTURES_SETUP bag_fixtures TIMEOUT 300)
+add_executable(bag_storage_test bag_storage_test.cpp)
+target_link_libraries(bag_storage_test PRIVATE navmap::navmap navmap_test_support navmap_warnings
+                                               GTest::gtest GTest::gtest_main SQLite::SQLite3)
+target_compile_definitions(bag_storage_test PRIVATE NAVMAP_BAG_FIXTURES_DIR="${navmap_bag_fixtures}")
+target_include_directories(bag_storage_test PRIVATE ${PROJECT_SOURCE_DIR}/src/io/bag)
+gtest_discover_tests(bag_storage_test DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60 TEST_PREFIX bag_storage.
+                     PROPERTIES FIXTURES_REQUIRED bag_fixtures)
