@@ -25,3 +25,6 @@ navmap_add_fuzzer(lms2xx_fuzzer lms2xx_fuzzer.cpp)
 # The framing of the rawlog reader's stream, as the host decodes it (src/io/rawlog_framing.hpp).
 navmap_add_fuzzer(rawlog_framing_fuzzer rawlog_framing_fuzzer.cpp)
 target_include_directories(rawlog_framing_fuzzer PRIVATE ${PROJECT_SOURCE_DIR}/src/io)
+# The MCAP reader of ROS 2 bags, from memory (src/io/bag/mcap_storage.hpp).
+navmap_add_fuzzer(mcap_fuzzer mcap_fuzzer.cpp)
+target_include_directories(mcap_fuzzer PRIVATE ${PROJECT_SOURCE_DIR}/src/io/bag)

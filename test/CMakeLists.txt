@@ -99,7 +99,8 @@ add_test(NAME bag_storage_fixtures
 set_tests_properties(bag_storage_fixtures PROPERTIES FIXTURES_SETUP bag_fixtures TIMEOUT 300)
 add_executable(bag_storage_test bag_storage_test.cpp)
 target_link_libraries(bag_storage_test PRIVATE navmap::navmap navmap_test_support navmap_warnings
-                                               GTest::gtest GTest::gtest_main SQLite::SQLite3)
+                                               GTest::gtest GTest::gtest_main SQLite::SQLite3
+                                               PkgConfig::zstd PkgConfig::lz4)
 target_compile_definitions(bag_storage_test PRIVATE NAVMAP_BAG_FIXTURES_DIR="${navmap_bag_fixtures}")
 target_include_directories(bag_storage_test PRIVATE ${PROJECT_SOURCE_DIR}/src/io/bag)
 gtest_discover_tests(bag_storage_test DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60 TEST_PREFIX bag_storage.

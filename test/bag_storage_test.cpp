@@ -4,7 +4,10 @@
 // with flipped bytes, lying sizes and broken metadata.
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <lz4frame.h>
 #include <sqlite3.h>
+#include <zstd.h>
 
 #include <algorithm>
 #include <cstring>
@@ -15,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "decompress.hpp"
 #include "mcap_storage.hpp"
 #include "message_source.hpp"
 #include "navmap/error.hpp"
@@ -496,6 +500,66 @@ TEST(BagStorage, BrokenOrMissingMetadataReadsTheLoneStorageFile) {
   EXPECT_THROW(ReadAll(two.string(), kBag), ParseError);
 }
 
+TEST(BagStorage, MetadataOfEveryVersionReads) {
+  // metadata.yaml as rosbag2 writes it: version 4 (foxy: offered_qos_profiles a YAML string,
+  // no files list), 5 (files), 6-7 (custom_data, type_description_hash); and a path with the
+  // bag's folder in front, as older writers put it.
+  const std::vector<Expected> want = ReadExpected("sqlite3");
+  auto topic = [](const char* name, const char* type, int version) {
+    std::string t = std::string("    - topic_metadata:\n        name: ") + name + "\n        type: " +
+                    type + "\n        serialization_format: cdr\n        offered_qos_profiles: \"" +
+                    "- history: 3\\n  depth: 0\\n  reliability: 1\\n  durability: 2\\n\"\n";
+    if (version >= 7) t += "        type_description_hash: RIHS01_00\n";
+    return t + "      message_count: 20\n";
+  };
+  for (int version = 4; version <= 7; ++version) {
+    for (const char* listed : {"sqlite3.db3", "old_name/sqlite3.db3"}) {
+      SCOPED_TRACE("version " + std::to_string(version) + ", " + listed);
+      std::string yaml = "rosbag2_bagfile_information:\n  version: " + std::to_string(version) +
+                         "\n  storage_identifier: sqlite3\n  relative_file_paths:\n    - " + listed +
+                         "\n  duration:\n    nanoseconds: 295000000\n  starting_time:\n"
+                         "    nanoseconds_since_epoch: 1700000000000000000\n  message_count: 60\n"
+                         "  topics_with_message_count:\n";
+      yaml += topic("/chatter", "std_msgs/msg/String", version);
+      yaml += topic("/scan", "sensor_msgs/msg/LaserScan", version);
+      yaml += topic("/scan_rear", "sensor_msgs/msg/LaserScan", version);
+      yaml += "  compression_format: \"\"\n  compression_mode: \"\"\n";
+      if (version >= 5) {
+        yaml += std::string("  files:\n    - path: ") + listed +
+                "\n      starting_time:\n        nanoseconds_since_epoch: 1700000000000000000\n"
+                "      duration:\n        nanoseconds: 295000000\n      message_count: 60\n";
+      }
+      if (version >= 6) yaml += "  custom_data: ~\n";
+      const fs::path dir = CopyBag("sqlite3", "versions");
+      std::ofstream(dir / "metadata.yaml") << yaml;
+      const Read r = ReadAll(dir.string(), kBag, true);
+      EXPECT_TRUE(r.diagnostics.messages.empty()) << Describe(r.diagnostics);
+      ExpectSame(want, r.messages);
+      for (const auto& t : r.topics) EXPECT_EQ(t.message_count, 20) << t.name;
+    }
+  }
+}
+
+TEST(BagStorage, ListedFilesOutsideTheBagOrNotRegularAreNotRead) {
+  const fs::path dir = CopyBag("sqlite3", "outside");
+  const fs::path fifo = dir / "fifo.db3";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  std::ifstream in(dir / "metadata.yaml");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  in.close();
+  const std::string from = "relative_file_paths:\n  - sqlite3.db3";
+  ASSERT_NE(text.find(from), std::string::npos) << text;
+  text.replace(text.find(from), from.size(),
+               "relative_file_paths: [fifo.db3, ../../sqlite3/sqlite3.db3, /etc/passwd]");
+  std::ofstream(dir / "metadata.yaml") << text;
+  // The FIFO is skipped (not waited on), the second is read from the bag's folder by its name,
+  // /etc/passwd is looked for as the bag's "passwd".
+  const Read r = ReadAll(dir.string(), kBag);
+  EXPECT_EQ(r.diagnostics.corrupt, 2) << Describe(r.diagnostics);
+  ExpectSame(ReadExpected("sqlite3"), r.messages);
+  EXPECT_THROW(ReadAll(fifo.string(), kBag), ParseError);
+}
+
 TEST(BagStorage, FileCompressionIsRefusedByName) {
   const fs::path dir = CopyBag("sqlite3", "file_compressed");
   std::ifstream in(dir / "metadata.yaml");
@@ -528,6 +592,41 @@ TEST(BagStorage, NotABagIsAParseError) {
   const fs::path empty = fs::path(testing::TempDir()) / "bag_storage_empty_dir";
   fs::create_directories(empty);
   EXPECT_THROW(ReadAll(empty.string(), kBag), ParseError);
+}
+
+// --- decompression bounds -----------------------------------------------------------------
+
+TEST(BagStorage, DecompressionHoldsToTheDeclaredSize) {
+  using navmap::io::bag::Decompress;
+  using navmap::io::bag::DecompressZstd;
+  const Bytes plain(1u << 20, 0);  // 1 MiB of zeros: a few hundred bytes compressed
+  Bytes zstd(ZSTD_compressBound(plain.size()));
+  zstd.resize(ZSTD_compress(zstd.data(), zstd.size(), plain.data(), plain.size(), 3));
+  Bytes lz4(LZ4F_compressFrameBound(plain.size(), nullptr));
+  lz4.resize(LZ4F_compressFrame(lz4.data(), lz4.size(), plain.data(), plain.size(), nullptr));
+  for (const auto& [name, packed] : {std::pair<std::string, Bytes>{"zstd", zstd}, {"lz4", lz4}}) {
+    SCOPED_TRACE(name);
+    Bytes out;
+    EXPECT_EQ(Decompress(name, packed.data(), packed.size(), plain.size(), out), "");
+    EXPECT_EQ(out, plain);
+    // Declared smaller: stops at the declared size, never writes beyond it.
+    const std::string small = Decompress(name, packed.data(), packed.size(), 1000, out);
+    EXPECT_NE(small.find("more than 1000 bytes"), std::string::npos) << small;
+    EXPECT_LE(out.capacity(), std::size_t{1} << 20);
+    const std::string big = Decompress(name, packed.data(), packed.size(), plain.size() + 1, out);
+    EXPECT_NE(big.find("not the declared"), std::string::npos) << big;
+    const std::string huge = Decompress(name, packed.data(), packed.size(), std::uint64_t{1} << 40, out);
+    EXPECT_NE(huge.find("over the limit"), std::string::npos) << huge;
+    const std::string cut = Decompress(name, packed.data(), packed.size() / 2, plain.size(), out);
+    EXPECT_FALSE(cut.empty());
+    EXPECT_FALSE(Decompress(name, packed.data(), 0, plain.size(), out).empty());
+  }
+  Bytes out;
+  EXPECT_NE(Decompress("bz2", zstd.data(), zstd.size(), 10, out).find("unsupported compression \"bz2\""),
+            std::string::npos);
+  EXPECT_EQ(DecompressZstd(zstd.data(), zstd.size(), out), "");
+  EXPECT_EQ(out, plain);
+  EXPECT_FALSE(DecompressZstd(plain.data(), 100, out).empty());
 }
 
 }  // namespace

@@ -5,7 +5,6 @@
 
 #include <lz4frame.h>
 #include <zstd.h>
-#include <zstd_errors.h>
 
 #include <algorithm>
 #include <memory>
@@ -18,8 +17,8 @@ namespace {
 /// zstd's window for streamed frames: 128 MiB (its default limit), so a frame cannot make the
 /// decoder allocate more than that besides the output.
 constexpr int kZstdWindowLogMax = 27;
-/// Output grown by this much at a time when a zstd frame does not state its size.
-constexpr std::size_t kZstdGrowBytes = std::size_t{1} << 20;
+/// The first piece of output allocated.
+constexpr std::size_t kMinGrowBytes = std::size_t{64} << 10;
 
 struct ZstdDctxFree {
   void operator()(ZSTD_DCtx* dctx) const { ZSTD_freeDCtx(dctx); }
@@ -28,46 +27,80 @@ struct Lz4DctxFree {
   void operator()(LZ4F_dctx* dctx) const { LZ4F_freeDecompressionContext(dctx); }
 };
 
-std::string SizeMismatch(std::uint64_t got, std::uint64_t declared) {
-  return "decompressed to " + std::to_string(got) + " bytes, not the declared " +
-         std::to_string(declared);
+/// Grows `out` (its size the bytes written so far) for the next piece of output, to at most
+/// `cap` bytes: doubling, so a chunk costs amortised linear time and its memory follows what
+/// it decompresses to, not what it declares.
+void Grow(std::vector<std::uint8_t>& out, std::size_t used, std::size_t cap) {
+  const std::size_t want = std::max<std::size_t>(kMinGrowBytes, 2 * used);
+  out.resize(std::min(want, cap));
 }
 
-std::string DecompressZstdExact(const std::uint8_t* data, std::size_t size,
-                                std::vector<std::uint8_t>& out) {
+std::string TooLarge(std::size_t cap) {
+  return "decompresses to more than " + std::to_string(cap) + " bytes";
+}
+
+/// Decompresses zstd frames into at most `cap` bytes; `out` ends at their size.
+std::string Zstd(const std::uint8_t* data, std::size_t size, std::size_t cap,
+                 std::vector<std::uint8_t>& out) {
   std::unique_ptr<ZSTD_DCtx, ZstdDctxFree> dctx(ZSTD_createDCtx());
   if (!dctx) return "zstd: out of memory";
-  const std::size_t n = ZSTD_decompressDCtx(dctx.get(), out.data(), out.size(), data, size);
-  if (ZSTD_isError(n)) {
-    if (ZSTD_getErrorCode(n) == ZSTD_error_dstSize_tooSmall) {
-      return "zstd: decompresses to more than the declared " + std::to_string(out.size()) +
-             " bytes";
+  ZSTD_DCtx_setParameter(dctx.get(), ZSTD_d_windowLogMax, kZstdWindowLogMax);
+  ZSTD_inBuffer in{data, size, 0};
+  std::size_t used = 0, pending = 1;
+  while (in.pos < in.size || pending != 0) {
+    if (used == out.size()) {
+      if (used >= cap) {
+        out.resize(used);
+        return "zstd: " + TooLarge(cap);
+      }
+      Grow(out, used, cap);
     }
-    return std::string("zstd: ") + ZSTD_getErrorName(n);
+    ZSTD_outBuffer o{out.data(), out.size(), used};
+    const std::size_t before_in = in.pos;
+    pending = ZSTD_decompressStream(dctx.get(), &o, &in);
+    const bool stuck = o.pos == used && in.pos == before_in;
+    used = o.pos;
+    if (ZSTD_isError(pending)) {
+      out.resize(used);
+      return std::string("zstd: ") + ZSTD_getErrorName(pending);
+    }
+    if (stuck || (pending != 0 && in.pos == in.size && used < out.size())) {
+      out.resize(used);
+      return "zstd: the frame is cut short after " + std::to_string(used) + " bytes";
+    }
   }
-  if (n != out.size()) return "zstd: " + SizeMismatch(n, out.size());
+  out.resize(used);
   return {};
 }
 
-std::string DecompressLz4Exact(const std::uint8_t* data, std::size_t size,
-                               std::vector<std::uint8_t>& out) {
+/// Decompresses LZ4 frames into at most `cap` bytes; `out` ends at their size.
+std::string Lz4(const std::uint8_t* data, std::size_t size, std::size_t cap,
+                std::vector<std::uint8_t>& out) {
   LZ4F_dctx* raw = nullptr;
   if (LZ4F_isError(LZ4F_createDecompressionContext(&raw, LZ4F_VERSION))) return "lz4: out of memory";
   std::unique_ptr<LZ4F_dctx, Lz4DctxFree> dctx(raw);
-  std::size_t in_pos = 0, out_pos = 0;
-  std::size_t hint = 1;
-  while (in_pos < size) {
-    std::size_t in_n = size - in_pos, out_n = out.size() - out_pos;
-    hint = LZ4F_decompress(dctx.get(), out.data() + out_pos, &out_n, data + in_pos, &in_n, nullptr);
-    if (LZ4F_isError(hint)) return std::string("lz4: ") + LZ4F_getErrorName(hint);
-    in_pos += in_n;
-    out_pos += out_n;
-    if (in_n == 0 && out_n == 0) {
-      return "lz4: decompresses to more than the declared " + std::to_string(out.size()) + " bytes";
+  std::size_t in_pos = 0, used = 0, hint = 1;
+  // Until the input is used up and the decoder had room for all it could give.
+  while (in_pos < size || (hint != 0 && used == out.size())) {
+    if (used == out.size()) {
+      if (used >= cap) {
+        out.resize(used);
+        return "lz4: " + TooLarge(cap);
+      }
+      Grow(out, used, cap);
     }
+    std::size_t in_n = size - in_pos, out_n = out.size() - used;
+    hint = LZ4F_decompress(dctx.get(), out.data() + used, &out_n, data + in_pos, &in_n, nullptr);
+    if (LZ4F_isError(hint)) {
+      out.resize(used);
+      return std::string("lz4: ") + LZ4F_getErrorName(hint);
+    }
+    in_pos += in_n;
+    used += out_n;
+    if (in_n == 0 && out_n == 0) break;
   }
-  if (hint != 0) return "lz4: the frame is cut short after " + std::to_string(out_pos) + " bytes";
-  if (out_pos != out.size()) return "lz4: " + SizeMismatch(out_pos, out.size());
+  out.resize(used);
+  if (hint != 0) return "lz4: the frame is cut short after " + std::to_string(used) + " bytes";
   return {};
 }
 
@@ -82,38 +115,21 @@ std::string Decompress(const std::string& compression, const std::uint8_t* data,
     return "declared size of " + std::to_string(declared_size) + " bytes over the limit of " +
            std::to_string(kMaxChunkBytes);
   }
-  out.resize(static_cast<std::size_t>(declared_size));
-  return compression == "zstd" ? DecompressZstdExact(data, size, out)
-                               : DecompressLz4Exact(data, size, out);
+  const auto cap = static_cast<std::size_t>(declared_size);
+  out.clear();
+  const std::string why = compression == "zstd" ? Zstd(data, size, cap, out) : Lz4(data, size, cap, out);
+  if (!why.empty()) return why;
+  if (out.size() != cap) {
+    return compression + ": decompressed to " + std::to_string(out.size()) +
+           " bytes, not the declared " + std::to_string(cap);
+  }
+  return {};
 }
 
 std::string DecompressZstd(const std::uint8_t* data, std::size_t size,
                            std::vector<std::uint8_t>& out) {
-  const unsigned long long stated = ZSTD_getFrameContentSize(data, size);
-  if (stated == ZSTD_CONTENTSIZE_ERROR) return "zstd: not a zstd frame";
-  if (stated != ZSTD_CONTENTSIZE_UNKNOWN && ZSTD_findFrameCompressedSize(data, size) == size) {
-    return Decompress("zstd", data, size, stated, out);
-  }
-  std::unique_ptr<ZSTD_DCtx, ZstdDctxFree> dctx(ZSTD_createDCtx());
-  if (!dctx) return "zstd: out of memory";
-  ZSTD_DCtx_setParameter(dctx.get(), ZSTD_d_windowLogMax, kZstdWindowLogMax);
   out.clear();
-  ZSTD_inBuffer in{data, size, 0};
-  std::size_t pending = 1;
-  while (in.pos < in.size || pending != 0) {
-    if (out.size() >= kMaxChunkBytes) {
-      return "zstd: decompresses to more than the limit of " + std::to_string(kMaxChunkBytes) +
-             " bytes";
-    }
-    const std::size_t used = out.size();
-    out.resize(std::min<std::size_t>(used + kZstdGrowBytes, kMaxChunkBytes));
-    ZSTD_outBuffer o{out.data(), out.size(), used};
-    pending = ZSTD_decompressStream(dctx.get(), &o, &in);
-    out.resize(o.pos);
-    if (ZSTD_isError(pending)) return std::string("zstd: ") + ZSTD_getErrorName(pending);
-    if (pending != 0 && in.pos == in.size && o.pos < o.size) return "zstd: the frame is cut short";
-  }
-  return {};
+  return Zstd(data, size, static_cast<std::size_t>(kMaxChunkBytes), out);
 }
 
 }  // namespace navmap::io::bag

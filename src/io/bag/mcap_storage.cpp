@@ -63,6 +63,7 @@ struct Catalogue {
   std::map<std::uint16_t, std::string> schemas;  ///< id -> name
   std::vector<Channel> channels;                 ///< in the order first seen
   std::map<std::uint16_t, std::uint64_t> counts; ///< Statistics: messages per channel
+  std::int64_t stated_channels = -1;             ///< Statistics: the channel count
   /// ChunkIndex: chunk record offset -> the channels it holds.
   std::map<std::uint64_t, std::vector<std::uint16_t>> chunks;
 
@@ -86,7 +87,9 @@ struct Catalogue {
     return true;
   }
   bool AddStatistics(Fields f) {
-    f.Take(8 + 2 + 4 + 4 + 4 + 4 + 8 + 8);
+    f.Take(8 + 2);
+    stated_channels = f.U32();
+    f.Take(4 + 4 + 4 + 8 + 8);
     const std::uint32_t bytes = f.U32();
     if (!f.ok() || bytes % 10 != 0 || bytes > f.left()) return false;
     for (std::uint32_t i = 0; i < bytes / 10; ++i) {
@@ -201,6 +204,16 @@ bool McapSource::ReadSummary() {
                                " outside the file or summary over " + Limit() + " bytes");
     return false;
   }
+  // The data section ends with a DataEnd record (opcode, length 4, CRC): a summary start that
+  // does not follow one would cut the data section short.
+  std::uint8_t data_end[kRecordHeaderBytes + 4] = {};
+  if (start < sizeof mcap::kMagic + sizeof data_end ||
+      !input_->Read(start - sizeof data_end, data_end, sizeof data_end) ||
+      data_end[0] != static_cast<std::uint8_t>(Op::kDataEnd) ||
+      Fields(data_end + 1, 8).U64() != 4) {
+    errors_.Note("the summary does not follow a DataEnd record: the channels come from a first pass");
+    return false;
+  }
   std::vector<std::uint8_t> bytes(static_cast<std::size_t>(footer_at - start));
   if (!input_->Read(start, bytes.data(), bytes.size())) return false;
   if (crc != 0) {
@@ -230,6 +243,11 @@ bool McapSource::ParseSummary(const std::vector<std::uint8_t>& bytes, std::uint6
       Corrupt(At(at), "bad summary record: the channels come from a first pass");
       return false;
     }
+  }
+  if (summary.channels.empty() ||
+      summary.stated_channels > static_cast<std::int64_t>(summary.channels.size())) {
+    errors_.Note("the summary does not list every channel: they come from a first pass");
+    return false;
   }
   catalogue_ = std::move(summary);
   data_end_ = start;

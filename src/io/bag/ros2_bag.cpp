@@ -64,12 +64,21 @@ struct BagPlan {
   bool zstd_messages = false;
 };
 
-/// The listed file in `dir`; older bags list it with the bag's folder in front.
+/// The listed file in `dir`: a relative path that stays inside it, else its last part (older
+/// bags list it with the bag's folder in front).
 std::string StorageFile(const fs::path& dir, const std::string& listed) {
-  const fs::path joined = dir / listed;
+  const fs::path path(listed);
+  const bool inside = path.is_relative() && std::none_of(path.begin(), path.end(), [](const fs::path& p) {
+    return p == "..";
+  });
   std::error_code ec;
-  if (fs::path(listed).is_relative() && fs::exists(joined, ec)) return joined.string();
-  return (dir / fs::path(listed).filename()).string();
+  if (inside && fs::exists(dir / path, ec)) return (dir / path).string();
+  return (dir / path.filename()).string();
+}
+
+bool IsRegularFile(const std::string& path) {
+  std::error_code ec;
+  return fs::is_regular_file(path, ec);
 }
 
 /// The lone storage file of `dir`, for a bag without a usable metadata.yaml.
@@ -78,7 +87,9 @@ BagPlan LoneFile(const std::string& dir, const std::string& why, BagErrors& erro
   std::error_code ec;
   for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
     const std::string name = it->path().string();
-    if (EndsWith(name, ".db3") || EndsWith(name, ".mcap")) found.push_back(name);
+    if ((EndsWith(name, ".db3") || EndsWith(name, ".mcap")) && IsRegularFile(name)) {
+      found.push_back(name);
+    }
   }
   if (found.size() != 1) {
     throw ParseError(dir, 0, why + "; and " + std::to_string(found.size()) +
@@ -94,7 +105,7 @@ BagPlan LoneFile(const std::string& dir, const std::string& why, BagErrors& erro
 BagPlan PlanDirectory(const std::string& dir, BagErrors& errors) {
   const std::string yaml = (fs::path(dir) / "metadata.yaml").string();
   Ros2Metadata m;
-  std::string why = ReadRos2Metadata(yaml, m);
+  std::string why = IsRegularFile(yaml) ? ReadRos2Metadata(yaml, m) : yaml + ": missing";
   if (why.empty() && m.files.empty()) why = yaml + ": no relative_file_paths";
   if (!why.empty()) return LoneFile(dir, why, errors);
   if (m.version < 4 || m.version > 9) {
@@ -126,6 +137,7 @@ class BagSource final : public MessageSource {
   BagSource(const BagPlan& plan, BagErrors& errors) : errors_(errors), zstd_(plan.zstd_messages) {
     for (const std::string& file : plan.files) {
       try {
+        if (!IsRegularFile(file)) throw ParseError(file, 0, "missing or not a regular file");
         const Storage storage = plan.storage != Storage::kUnknown ? plan.storage : StorageOfFile(file);
         Add(OpenStorage(file, storage, errors));
       } catch (const ParseError& e) {
@@ -233,9 +245,8 @@ std::unique_ptr<MessageSource> OpenRos2Bag(const std::string& path, BagErrors& e
     throw ParseError(path, 0, "a storage file compressed whole (rosbag2 compression_mode FILE) "
                               "is not read: decompress it first");
   }
-  const Storage storage = StorageOfFile(path);
-  if (!fs::exists(path, ec)) throw ParseError(path, 0, "cannot open: no such file or folder");
-  return OpenStorage(path, storage, errors);
+  if (!IsRegularFile(path)) throw ParseError(path, 0, "cannot open: no such file or folder");
+  return OpenStorage(path, StorageOfFile(path), errors);
 }
 
 }  // namespace navmap::io::bag

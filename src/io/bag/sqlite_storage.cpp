@@ -1,6 +1,8 @@
 /// @file
 /// rosbag2's sqlite3 storage: tables `topics` (id, name, type, serialization_format, ...) and
 /// `messages` (id, topic_id, timestamp, data), the messages in timestamp order (ties by id).
+/// The order is taken without the data (rosbag2's timestamp index serves it; without one,
+/// SQLite sorts ids and times only), each row's data then fetched by id.
 ///
 /// The database is opened read-only and immutable (no journal, no lock files next to it), with
 /// SQLite's own length limit set to kMaxChunkBytes, so no row can make it allocate more. A row
@@ -94,7 +96,8 @@ class SqliteSource final : public MessageSource {
 
   BagErrors& errors_;
   Db db_;
-  Stmt messages_;
+  Stmt messages_;  ///< id, topic and time of the rows in order (a sort, if any, without the data)
+  Stmt data_;      ///< the data of one row, by id
   std::vector<Topic> topics_;
   std::map<std::int64_t, int> topic_of_id_;  ///< topics.id -> index in topics_, or -1: not read
   std::vector<bool> wanted_;
@@ -127,7 +130,7 @@ void SqliteSource::ReadTopics() {
 }
 
 void SqliteSource::Query(bool resume) {
-  std::string sql = "SELECT id, topic_id, timestamp, data FROM messages";
+  std::string sql = "SELECT id, topic_id, timestamp FROM messages";
   if (resume) sql += " WHERE timestamp > ?1 OR (timestamp = ?1 AND id > ?2)";
   messages_ = Prepare(sql + " ORDER BY timestamp, id");
   if (resume) {
@@ -137,7 +140,10 @@ void SqliteSource::Query(bool resume) {
 }
 
 bool SqliteSource::Next(RawMessage& message) {
-  if (!messages_ && !done_) Query(false);
+  if (!messages_ && !done_) {
+    Query(false);
+    data_ = Prepare("SELECT data FROM messages WHERE id = ?1");
+  }
   while (!done_) {
     const int rc = sqlite3_step(messages_.get());
     if (rc == SQLITE_DONE) break;
@@ -168,8 +174,16 @@ bool SqliteSource::Next(RawMessage& message) {
       errors_.Corrupt(where, "negative timestamp " + std::to_string(time));
       continue;
     }
-    const auto* blob = static_cast<const std::uint8_t*>(sqlite3_column_blob(s, 3));
-    const int size = sqlite3_column_bytes(s, 3);
+    sqlite3_reset(data_.get());
+    sqlite3_bind_int64(data_.get(), 1, id);
+    const int data_rc = sqlite3_step(data_.get());
+    if (data_rc != SQLITE_ROW) {
+      errors_.Corrupt(where, data_rc == SQLITE_DONE ? std::string("message data not found")
+                                                    : "message data: " + Message());
+      continue;
+    }
+    const auto* blob = static_cast<const std::uint8_t*>(sqlite3_column_blob(data_.get(), 0));
+    const int size = sqlite3_column_bytes(data_.get(), 0);
     if (blob == nullptr && size > 0) {
       errors_.Corrupt(where, "message data: " + Message());
       continue;
@@ -183,6 +197,7 @@ bool SqliteSource::Next(RawMessage& message) {
   }
   done_ = true;
   messages_.reset();
+  data_.reset();
   return false;
 }
 
