@@ -28,3 +28,6 @@ target_include_directories(rawlog_framing_fuzzer PRIVATE ${PROJECT_SOURCE_DIR}/s
 # The MCAP reader of ROS 2 bags, from memory (src/io/bag/mcap_storage.hpp).
 navmap_add_fuzzer(mcap_fuzzer mcap_fuzzer.cpp)
 target_include_directories(mcap_fuzzer PRIVATE ${PROJECT_SOURCE_DIR}/src/io/bag)
+# The metadata.yaml of ROS 2 bags, before and through yaml-cpp (src/io/bag/ros2_metadata.hpp).
+navmap_add_fuzzer(ros2_metadata_fuzzer ros2_metadata_fuzzer.cpp)
+target_include_directories(ros2_metadata_fuzzer PRIVATE ${PROJECT_SOURCE_DIR}/src/io/bag)

@@ -103,7 +103,8 @@ Read ReadAll(const std::string& path, const Opener& open, bool strict = false,
   RawMessage m;
   while (source->Next(m)) {
     EXPECT_LT(m.topic, r.topics.size());
-    r.messages.push_back({r.topics.at(m.topic).name, m.log_time_ns, Bytes(m.data, m.data + m.size)});
+    r.messages.push_back(
+        {r.topics.at(m.topic).name, m.log_time_ns, Bytes(m.data, m.data + m.size)});
     r.where.push_back(m.where);
   }
   r.records = source->records();
@@ -153,7 +154,8 @@ Bytes Load(const fs::path& path) {
 std::string Save(const std::string& name, const Bytes& bytes) {
   const fs::path path = fs::path(testing::TempDir()) / ("bag_storage_" + name);
   std::ofstream(path, std::ios::binary)
-      .write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+      .write(reinterpret_cast<const char*>(bytes.data()),
+             static_cast<std::streamsize>(bytes.size()));
   return path.string();
 }
 
@@ -171,7 +173,7 @@ std::uint64_t U64(const Bytes& b, std::size_t at) {
   return v;
 }
 void PutU64(Bytes& b, std::size_t at, std::uint64_t v) {
-  for (int i = 0; i < 8; ++i) b[at + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(v >> (8 * i));
+  for (std::size_t i = 0; i < 8; ++i) b[at + i] = static_cast<std::uint8_t>(v >> (8 * i));
 }
 
 /// The offsets of the top-level Chunk records of an MCAP file.
@@ -286,7 +288,8 @@ TEST(BagStorage, McapTruncatedAnywhereKeepsTheMessagesBefore) {
   const std::vector<std::size_t> chunks = Chunks(file);
   ASSERT_GT(chunks.size(), 5u);
   for (std::size_t cut = 8; cut < file.size(); cut += 97) {
-    const std::string path = Save("cut.mcap", Bytes(file.begin(), file.begin() + static_cast<long>(cut)));
+    const std::string path =
+        Save("cut.mcap", Bytes(file.begin(), file.begin() + static_cast<long>(cut)));
     const Read r = ReadAll(path, kMcap);
     SCOPED_TRACE("cut at " + std::to_string(cut));
     ExpectSubsequence(want, r.messages);
@@ -312,9 +315,8 @@ TEST(BagStorage, McapBadChunkIsSkippedAndTheOthersKept) {
   // The messages of the victim chunk: those whose where names it.
   std::vector<Expected> rest;
   for (std::size_t i = 0; i < whole.messages.size(); ++i) {
-    if (whole.where[i].find("chunk at offset " + std::to_string(victim) + ",") == std::string::npos) {
-      rest.push_back(whole.messages[i]);
-    }
+    const std::string in_victim = "chunk at offset " + std::to_string(victim) + ",";
+    if (whole.where[i].find(in_victim) == std::string::npos) rest.push_back(whole.messages[i]);
   }
   ASSERT_LT(rest.size(), want.size());
   const std::size_t body = victim + 9;
@@ -328,7 +330,8 @@ TEST(BagStorage, McapBadChunkIsSkippedAndTheOthersKept) {
       {"flipped data", "chunk at offset", [&](Bytes& b) { b[body + 40 + 4 + 20] ^= 0xff; }},
       {"uncompressed size lies (huge)", "over the limit",
        [&](Bytes& b) { PutU64(b, body + 16, std::uint64_t{1} << 40); }},
-      {"uncompressed size lies (+1)", "zstd", [&](Bytes& b) { PutU64(b, body + 16, U64(b, body + 16) + 1); }},
+      {"uncompressed size lies (+1)", "zstd",
+       [&](Bytes& b) { PutU64(b, body + 16, U64(b, body + 16) + 1); }},
       {"compressed size lies", "compressed size",
        [&](Bytes& b) { PutU64(b, body + 28 + 4 + 4, U64(b, body + 28 + 4 + 4) + 1000); }},
       {"record length lies", "record of",
@@ -390,9 +393,12 @@ TEST(BagStorage, McapRandomDamageNeverBreaksTheReader) {
     for (int round = 0; round < 150; ++round) {
       Bytes bad = file;
       const int flips = 1 + static_cast<int>(rng() % 8);
-      for (int k = 0; k < flips; ++k) bad[8 + rng() % (bad.size() - 8)] = static_cast<std::uint8_t>(rng());
+      for (int k = 0; k < flips; ++k) {
+        bad[8 + rng() % (bad.size() - 8)] = static_cast<std::uint8_t>(rng());
+      }
       const std::string path = Save("random.mcap", bad);
-      SCOPED_TRACE(std::string(name) + " seed " + std::to_string(seed) + " round " + std::to_string(round));
+      SCOPED_TRACE(std::string(name) + " seed " + std::to_string(seed) + " round " +
+                   std::to_string(round));
       const Read r = ReadAll(path, kMcap);
       EXPECT_LE(r.messages.size(), 60u);
       EXPECT_GE(r.progress, 0.0);
@@ -506,8 +512,9 @@ TEST(BagStorage, MetadataOfEveryVersionReads) {
   // bag's folder in front, as older writers put it.
   const std::vector<Expected> want = ReadExpected("sqlite3");
   auto topic = [](const char* name, const char* type, int version) {
-    std::string t = std::string("    - topic_metadata:\n        name: ") + name + "\n        type: " +
-                    type + "\n        serialization_format: cdr\n        offered_qos_profiles: \"" +
+    std::string t = std::string("    - topic_metadata:\n        name: ") + name +
+                    "\n        type: " + type +
+                    "\n        serialization_format: cdr\n        offered_qos_profiles: \"" +
                     "- history: 3\\n  depth: 0\\n  reliability: 1\\n  durability: 2\\n\"\n";
     if (version >= 7) t += "        type_description_hash: RIHS01_00\n";
     return t + "      message_count: 20\n";
@@ -516,8 +523,8 @@ TEST(BagStorage, MetadataOfEveryVersionReads) {
     for (const char* listed : {"sqlite3.db3", "old_name/sqlite3.db3"}) {
       SCOPED_TRACE("version " + std::to_string(version) + ", " + listed);
       std::string yaml = "rosbag2_bagfile_information:\n  version: " + std::to_string(version) +
-                         "\n  storage_identifier: sqlite3\n  relative_file_paths:\n    - " + listed +
-                         "\n  duration:\n    nanoseconds: 295000000\n  starting_time:\n"
+                         "\n  storage_identifier: sqlite3\n  relative_file_paths:\n    - " +
+                         listed + "\n  duration:\n    nanoseconds: 295000000\n  starting_time:\n"
                          "    nanoseconds_since_epoch: 1700000000000000000\n  message_count: 60\n"
                          "  topics_with_message_count:\n";
       yaml += topic("/chatter", "std_msgs/msg/String", version);
@@ -572,7 +579,8 @@ TEST(BagStorage, FileCompressionIsRefusedByName) {
     ReadAll(dir.string(), kBag);
     ADD_FAILURE() << "no throw";
   } catch (const ParseError& e) {
-    EXPECT_NE(std::string(e.what()).find("compression_mode \"file\""), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("compression_mode \"file\""), std::string::npos)
+        << e.what();
   }
 }
 
@@ -615,14 +623,16 @@ TEST(BagStorage, DecompressionHoldsToTheDeclaredSize) {
     EXPECT_LE(out.capacity(), std::size_t{1} << 20);
     const std::string big = Decompress(name, packed.data(), packed.size(), plain.size() + 1, out);
     EXPECT_NE(big.find("not the declared"), std::string::npos) << big;
-    const std::string huge = Decompress(name, packed.data(), packed.size(), std::uint64_t{1} << 40, out);
+    const std::string huge =
+        Decompress(name, packed.data(), packed.size(), std::uint64_t{1} << 40, out);
     EXPECT_NE(huge.find("over the limit"), std::string::npos) << huge;
     const std::string cut = Decompress(name, packed.data(), packed.size() / 2, plain.size(), out);
     EXPECT_FALSE(cut.empty());
     EXPECT_FALSE(Decompress(name, packed.data(), 0, plain.size(), out).empty());
   }
   Bytes out;
-  EXPECT_NE(Decompress("bz2", zstd.data(), zstd.size(), 10, out).find("unsupported compression \"bz2\""),
+  EXPECT_NE(Decompress("bz2", zstd.data(), zstd.size(), 10, out)
+                .find("unsupported compression \"bz2\""),
             std::string::npos);
   EXPECT_EQ(DecompressZstd(zstd.data(), zstd.size(), out), "");
   EXPECT_EQ(out, plain);

@@ -30,7 +30,8 @@ class ByteInput {
 /// on). Throws ParseError when it cannot be opened or is no regular file.
 class FileInput final : public ByteInput {
  public:
-  explicit FileInput(const std::string& path) : fd_(::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK)) {
+  explicit FileInput(const std::string& path)
+      : fd_(::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK)) {
     struct stat st {};
     if (fd_ < 0 || ::fstat(fd_, &st) != 0 || !S_ISREG(st.st_mode)) {
       const std::string why = fd_ < 0 ? std::strerror(errno) : "not a regular file";

@@ -77,7 +77,9 @@ std::string Zstd(const std::uint8_t* data, std::size_t size, std::size_t cap,
 std::string Lz4(const std::uint8_t* data, std::size_t size, std::size_t cap,
                 std::vector<std::uint8_t>& out) {
   LZ4F_dctx* raw = nullptr;
-  if (LZ4F_isError(LZ4F_createDecompressionContext(&raw, LZ4F_VERSION))) return "lz4: out of memory";
+  if (LZ4F_isError(LZ4F_createDecompressionContext(&raw, LZ4F_VERSION))) {
+    return "lz4: out of memory";
+  }
   std::unique_ptr<LZ4F_dctx, Lz4DctxFree> dctx(raw);
   std::size_t in_pos = 0, used = 0, hint = 1;
   // Until the input is used up and the decoder had room for all it could give.
@@ -117,7 +119,8 @@ std::string Decompress(const std::string& compression, const std::uint8_t* data,
   }
   const auto cap = static_cast<std::size_t>(declared_size);
   out.clear();
-  const std::string why = compression == "zstd" ? Zstd(data, size, cap, out) : Lz4(data, size, cap, out);
+  const std::string why =
+      compression == "zstd" ? Zstd(data, size, cap, out) : Lz4(data, size, cap, out);
   if (!why.empty()) return why;
   if (out.size() != cap) {
     return compression + ": decompressed to " + std::to_string(out.size()) +

@@ -38,9 +38,10 @@ class Fields {
   Fields(const std::uint8_t* data, std::uint64_t size) : data_(data), size_(size) {}
 
   std::uint64_t Uint(int bytes) {
-    if (!Take(static_cast<std::uint64_t>(bytes))) return 0;
+    const auto n = static_cast<std::uint64_t>(bytes);
+    if (!Take(n)) return 0;
     std::uint64_t v = 0;
-    for (int i = bytes - 1; i >= 0; --i) v = (v << 8) | data_[pos_ - static_cast<std::uint64_t>(bytes) + static_cast<std::uint64_t>(i)];
+    for (std::uint64_t i = n; i > 0; --i) v = (v << 8) | data_[pos_ - n + i - 1];
     return v;
   }
   std::uint16_t U16() { return static_cast<std::uint16_t>(Uint(2)); }

@@ -118,7 +118,8 @@ class McapSource final : public MessageSource {
   McapSource(std::unique_ptr<ByteInput> input, BagErrors& errors)
       : input_(std::move(input)), errors_(errors), data_end_(input_->size()) {
     std::uint8_t magic[sizeof mcap::kMagic] = {};
-    if (!input_->Read(0, magic, sizeof magic) || std::memcmp(magic, mcap::kMagic, sizeof magic) != 0) {
+    if (!input_->Read(0, magic, sizeof magic) ||
+        std::memcmp(magic, mcap::kMagic, sizeof magic) != 0) {
       throw ParseError(errors_.path(), 0, "not an MCAP file (no MCAP magic at its start)");
     }
     summary_sound_ = ReadSummary();
@@ -130,7 +131,8 @@ class McapSource final : public MessageSource {
   void Select(const std::vector<bool>& wanted) override { wanted_ = wanted; }
   bool Next(RawMessage& message) override;
   [[nodiscard]] double progress() const override {
-    return data_end_ == 0 ? 1.0 : static_cast<double>(std::min(offset_, data_end_)) / static_cast<double>(data_end_);
+    if (data_end_ == 0) return 1.0;
+    return static_cast<double>(std::min(offset_, data_end_)) / static_cast<double>(data_end_);
   }
   [[nodiscard]] long records() const override { return records_; }
 
@@ -211,7 +213,8 @@ bool McapSource::ReadSummary() {
       !input_->Read(start - sizeof data_end, data_end, sizeof data_end) ||
       data_end[0] != static_cast<std::uint8_t>(Op::kDataEnd) ||
       Fields(data_end + 1, 8).U64() != 4) {
-    errors_.Note("the summary does not follow a DataEnd record: the channels come from a first pass");
+    errors_.Note("the summary does not follow a DataEnd record: the channels come from a "
+                 "first pass");
     return false;
   }
   std::vector<std::uint8_t> bytes(static_cast<std::size_t>(footer_at - start));
@@ -342,7 +345,8 @@ bool McapSource::TopRecord(RawMessage& message) {
     case Op::kMessage:
       if (first_pass_) return false;
       if (length > kMaxChunkBytes) {
-        Corrupt(where, "message of " + std::to_string(length) + " bytes over the limit of " + Limit());
+        Corrupt(where,
+                "message of " + std::to_string(length) + " bytes over the limit of " + Limit());
         return false;
       }
       packed_.resize(static_cast<std::size_t>(length));
@@ -363,7 +367,9 @@ bool McapSource::TopRecord(RawMessage& message) {
       }
       return false;
     case Op::kDataEnd:
-      if (!footer_found_) Truncated(where, "the file ends after its data section, without a footer");
+      if (!footer_found_) {
+        Truncated(where, "the file ends after its data section, without a footer");
+      }
       done_ = true;
       return false;
     case Op::kFooter:
@@ -412,8 +418,8 @@ void McapSource::ReadChunk(std::uint64_t body, std::uint64_t length) {
   const std::uint64_t packed = f.U64();
   const std::uint64_t records_at = head_n - f.left();
   if (!f.ok() || packed > length - records_at) {
-    Corrupt(where, f.ok() ? "compressed size " + std::to_string(packed) + " runs past the chunk's " +
-                                std::to_string(length) + " bytes"
+    Corrupt(where, f.ok() ? "compressed size " + std::to_string(packed) +
+                                " runs past the chunk's " + std::to_string(length) + " bytes"
                           : "chunk header cut short");
     return;
   }

@@ -68,9 +68,9 @@ struct BagPlan {
 /// bags list it with the bag's folder in front).
 std::string StorageFile(const fs::path& dir, const std::string& listed) {
   const fs::path path(listed);
-  const bool inside = path.is_relative() && std::none_of(path.begin(), path.end(), [](const fs::path& p) {
-    return p == "..";
-  });
+  const bool inside =
+      path.is_relative() &&
+      std::none_of(path.begin(), path.end(), [](const fs::path& p) { return p == ".."; });
   std::error_code ec;
   if (inside && fs::exists(dir / path, ec)) return (dir / path).string();
   return (dir / path.filename()).string();
@@ -138,7 +138,8 @@ class BagSource final : public MessageSource {
     for (const std::string& file : plan.files) {
       try {
         if (!IsRegularFile(file)) throw ParseError(file, 0, "missing or not a regular file");
-        const Storage storage = plan.storage != Storage::kUnknown ? plan.storage : StorageOfFile(file);
+        const Storage storage =
+            plan.storage != Storage::kUnknown ? plan.storage : StorageOfFile(file);
         Add(OpenStorage(file, storage, errors));
       } catch (const ParseError& e) {
         if (plan.files.size() == 1 || errors.strict()) throw;
@@ -240,7 +241,9 @@ bool BagSource::Next(RawMessage& message) {
 
 std::unique_ptr<MessageSource> OpenRos2Bag(const std::string& path, BagErrors& errors) {
   std::error_code ec;
-  if (fs::is_directory(path, ec)) return std::make_unique<BagSource>(PlanDirectory(path, errors), errors);
+  if (fs::is_directory(path, ec)) {
+    return std::make_unique<BagSource>(PlanDirectory(path, errors), errors);
+  }
   if (EndsWith(path, ".zstd")) {
     throw ParseError(path, 0, "a storage file compressed whole (rosbag2 compression_mode FILE) "
                               "is not read: decompress it first");

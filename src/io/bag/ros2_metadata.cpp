@@ -78,7 +78,9 @@ std::string Parse(const std::string& text, Ros2Metadata& m) {
           std::min<unsigned long long>(count, std::numeric_limits<long>::max()));
     }
   }
-  if (info["compression_mode"]) m.compression_mode = Lower(info["compression_mode"].as<std::string>());
+  if (info["compression_mode"]) {
+    m.compression_mode = Lower(info["compression_mode"].as<std::string>());
+  }
   if (m.compression_mode == "none") m.compression_mode.clear();
   if (info["compression_format"]) {
     m.compression_format = Lower(info["compression_format"].as<std::string>());
@@ -94,6 +96,11 @@ std::string ReadRos2Metadata(const std::string& path, Ros2Metadata& metadata) {
   std::string text(kMaxMetadataBytes + 1, '\0');
   in.read(text.data(), static_cast<std::streamsize>(text.size()));
   text.resize(static_cast<std::size_t>(in.gcount()));
+  return ParseRos2Metadata(path, text, metadata);
+}
+
+std::string ParseRos2Metadata(const std::string& path, const std::string& text,
+                              Ros2Metadata& metadata) {
   if (text.size() > kMaxMetadataBytes) {
     return path + ": over the limit of " + std::to_string(kMaxMetadataBytes) + " bytes";
   }

@@ -25,5 +25,8 @@ struct Ros2Metadata {
 
 /// Reads `path`. Returns "" or why it cannot be used ("path:line: what"); never throws.
 std::string ReadRos2Metadata(const std::string& path, Ros2Metadata& metadata);
+/// The same for the text of a metadata.yaml (`path` only names it in the reason).
+std::string ParseRos2Metadata(const std::string& path, const std::string& text,
+                              Ros2Metadata& metadata);
 
 }  // namespace navmap::io::bag
