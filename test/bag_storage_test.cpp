@@ -241,6 +241,8 @@ INSTANTIATE_TEST_SUITE_P(
                     Case{"mcap_zstd", "mcap_zstd", true},
                     Case{"message_zstd", "message_zstd", true}, Case{"lz4", "lz4.mcap", true},
                     Case{"zstd_small", "zstd_small.mcap", true}, Case{"split", "split", true},
+                    Case{"unchunked", "unchunked.mcap", false},
+                    Case{"other_encodings", "other_encodings.mcap", true},
                     Case{"sqlite3", "sqlite3/sqlite3.db3", false},
                     Case{"mcap_zstd", "mcap_zstd/mcap_zstd.mcap", true}),
     [](const testing::TestParamInfo<Case>& param) {
@@ -259,8 +261,28 @@ TEST(BagStorage, StorageReadersDirectly) {
   EXPECT_NE(mcap.where.front().find("chunk at offset"), std::string::npos) << mcap.where.front();
 }
 
+TEST(BagStorage, McapChannelsOfOtherEncodingsAreNotedAndLeftOut) {
+  const Read r = ReadAll((kFixtures / "other_encodings.mcap").string(), kMcap);
+  EXPECT_EQ(r.topics.size(), 3u);
+  EXPECT_EQ(r.diagnostics.corrupt, 0);
+  EXPECT_TRUE(HasMessage(r.diagnostics, "(/json): message encoding \"json\" not read"))
+      << Describe(r.diagnostics);
+  EXPECT_TRUE(HasMessage(r.diagnostics, "(/protobuf): message encoding \"protobuf\" not read"))
+      << Describe(r.diagnostics);
+  // Every record was read, the 120 messages left out included.
+  EXPECT_GE(r.records, 180);
+}
+
+TEST(BagStorage, McapWithoutChunksOrChannelsInTheSummaryReadsTwice) {
+  const Read r = ReadAll((kFixtures / "unchunked.mcap").string(), kMcap);
+  EXPECT_TRUE(HasMessage(r.diagnostics, "first pass")) << Describe(r.diagnostics);
+  EXPECT_EQ(r.where.front().rfind("offset ", 0), 0u) << r.where.front();
+  ExpectSame(ReadExpected("unchunked"), r.messages);
+}
+
 TEST(BagStorage, SelectReturnsOnlyTheWantedTopics) {
-  for (const char* path : {"sqlite3", "mcap_zstd", "zstd_small.mcap", "split"}) {
+  for (const char* path :
+       {"sqlite3", "mcap_zstd", "zstd_small.mcap", "split", "unchunked.mcap", "lz4.mcap"}) {
     std::vector<Expected> want;
     for (const Expected& e : ReadExpected("sqlite3")) {
       if (e.topic == "/scan") want.push_back(e);
@@ -591,6 +613,10 @@ TEST(BagStorage, SplitBagWithAMissingFileKeepsTheOther) {
   const Read r = ReadAll(dir.string(), kBag);
   EXPECT_EQ(r.diagnostics.corrupt, 1) << Describe(r.diagnostics);
   ExpectSame(std::vector<Expected>(all.begin() + 30, all.end()), r.messages);
+  EXPECT_TRUE(HasMessage(r.diagnostics, "storage file split_0.db3")) << Describe(r.diagnostics);
+  const Read both = ReadAll((kFixtures / "split").string(), kBag);
+  EXPECT_EQ(both.where.front().rfind("split_0.db3: row ", 0), 0u) << both.where.front();
+  EXPECT_EQ(both.where.back().rfind("split_1.db3: row ", 0), 0u) << both.where.back();
   EXPECT_THROW(ReadAll(dir.string(), kBag, true), ParseError);
 }
 

@@ -13,6 +13,8 @@ hex of its serialized CDR bytes (rosbags' serialize_cdr, exactly the bytes given
     message_zstd/       rosbags, sqlite3, each message zstd (CompressionMode.MESSAGE)
     lz4.mcap            mcap, chunks lz4 (chunk CRCs, a summary with statistics)
     zstd_small.mcap     mcap, chunks zstd of at most 1 KiB (many chunks)
+    unchunked.mcap      mcap, no chunks, the channels not repeated in the summary
+    other_encodings.mcap  mcap, lz4, with channels of encodings json and protobuf besides
     split/              two sqlite3 files written by rosbags, one metadata.yaml listing both
 """
 
@@ -78,15 +80,21 @@ def write_rosbags(path, msgs, plugin, mode=None):
             writer.write(conns[topic], stamp, data)
 
 
-def write_mcap(path, msgs, compression, chunk_size):
+def write_mcap(path, msgs, compression, chunk_size, others=(), **options):
+    """`others`: (topic, message encoding) channels of messages that are not in `msgs`."""
     with open(path, 'wb') as stream:
-        writer = McapWriter(stream, compression=compression, chunk_size=chunk_size)
+        writer = McapWriter(stream, compression=compression, chunk_size=chunk_size, **options)
         writer.start(profile='ros2', library='storage_fixtures')
         channels = {}
         for topic, msgtype in TOPICS:
             schema = writer.register_schema(msgtype, 'ros2msg', b'')
             channels[topic] = writer.register_channel(topic, 'cdr', schema)
+        for topic, encoding in others:
+            schema = writer.register_schema('other/msg/Thing', 'ros2msg', b'')
+            channels[topic] = writer.register_channel(topic, encoding, schema)
         for seq, (topic, _, stamp, data) in enumerate(msgs):
+            for other, _ in others:
+                writer.add_message(channels[other], log_time=stamp, data=b'{}', publish_time=stamp)
             writer.add_message(channels[topic], log_time=stamp, data=data, publish_time=stamp,
                                sequence=seq)
         writer.finish()
@@ -134,6 +142,12 @@ def main():
     write_json(out / 'lz4.json', msgs)
     write_mcap(out / 'zstd_small.mcap', msgs, CompressionType.ZSTD, 1024)
     write_json(out / 'zstd_small.json', msgs)
+    write_mcap(out / 'unchunked.mcap', msgs, CompressionType.NONE, 1024, use_chunking=False,
+               repeat_channels=False, repeat_schemas=False)
+    write_json(out / 'unchunked.json', msgs)
+    write_mcap(out / 'other_encodings.mcap', msgs, CompressionType.LZ4, 4096,
+               others=[('/json', 'json'), ('/protobuf', 'protobuf')])
+    write_json(out / 'other_encodings.json', msgs)
     write_split(out / 'split', msgs)
     write_json(out / 'split.json', msgs)
 

@@ -131,7 +131,7 @@ class McapSource final : public MessageSource {
   void Select(const std::vector<bool>& wanted) override { wanted_ = wanted; }
   bool Next(RawMessage& message) override;
   [[nodiscard]] double progress() const override {
-    if (data_end_ == 0) return 1.0;
+    if (data_end_ == 0 || (done_ && !in_chunk_)) return 1.0;
     return static_cast<double>(std::min(offset_, data_end_)) / static_cast<double>(data_end_);
   }
   [[nodiscard]] long records() const override { return records_; }

@@ -5,7 +5,8 @@
 /// The topics of the files are merged by name, type and serialization, in the order first
 /// seen; their counts come from the metadata (else from the files, when every file states
 /// them). rosbag2's message compression with zstd is undone message by message; its file
-/// compression is refused. Without a usable metadata.yaml, a directory with exactly one storage
+/// compression is refused. The messages of a bag of several files say which in `where`
+/// ("bag_1.db3: row 17"). Without a usable metadata.yaml, a directory with exactly one storage
 /// file is read (with a note). A listed file that is missing or not a storage file is corrupt
 /// and skipped, unless it is the only one.
 
@@ -141,9 +142,11 @@ class BagSource final : public MessageSource {
         const Storage storage =
             plan.storage != Storage::kUnknown ? plan.storage : StorageOfFile(file);
         Add(OpenStorage(file, storage, errors));
+        names_.push_back(fs::path(file).filename().string());
       } catch (const ParseError& e) {
         if (plan.files.size() == 1 || errors.strict()) throw;
-        errors.Corrupt(file, std::string(e.what()) + ": storage file skipped");
+        errors.Corrupt("storage file " + fs::path(file).filename().string(),
+                       std::string(e.what()) + ": skipped");
       }
     }
     if (parts_.empty()) throw ParseError(errors.path(), 0, "no storage file could be opened");
@@ -180,6 +183,7 @@ class BagSource final : public MessageSource {
   bool zstd_;
   std::vector<std::unique_ptr<MessageSource>> parts_;
   std::vector<std::vector<std::size_t>> map_;  ///< per part: its topic -> ours
+  std::vector<std::string> names_;             ///< per part: its file name, for `where`
   std::vector<Topic> topics_;
   std::vector<bool> counted_;  ///< every part stated the topic's count
   std::size_t current_ = 0;
@@ -224,6 +228,7 @@ bool BagSource::Next(RawMessage& message) {
       continue;
     }
     message.topic = map_[current_][message.topic];
+    if (parts_.size() > 1) message.where = names_[current_] + ": " + message.where;
     if (!zstd_) return true;
     const std::string why = DecompressZstd(message.data, message.size, plain_);
     if (!why.empty()) {
