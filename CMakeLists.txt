@@ -37,6 +37,8 @@ find_package(Threads REQUIRED)
 # ROS bags: bz2 and lz4 chunks (ROS 1), zstd and lz4 chunks (MCAP), sqlite3 storage and
 # metadata.yaml (ROS 2).
 find_package(BZip2 REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(yaml-cpp REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(navmap_lz4 REQUIRED IMPORTED_TARGET liblz4)
 pkg_check_modules(navmap_zstd REQUIRED IMPORTED_TARGET libzstd)
@@ -55,7 +57,10 @@ add_library(navmap
   src/io/bag/decompress.cpp
   src/io/bag/ros1_bag.cpp
   src/io/bag/ros_messages.cpp
-  src/io/bag/ros2_interim.cpp
+  src/io/bag/mcap_storage.cpp
+  src/io/bag/sqlite_storage.cpp
+  src/io/bag/ros2_metadata.cpp
+  src/io/bag/ros2_bag.cpp
   src/sim/simulator.cpp
   src/eval/relations.cpp
   src/eval/odometry_noise.cpp
@@ -81,7 +86,7 @@ target_include_directories(navmap PUBLIC
 target_link_libraries(navmap
   PUBLIC Eigen3::Eigen
   PRIVATE $<BUILD_INTERFACE:navmap_warnings> Ceres::ceres ZLIB::ZLIB BZip2::BZip2
-          PkgConfig::navmap_lz4 PkgConfig::navmap_zstd)
+          SQLite::SQLite3 yaml-cpp PkgConfig::navmap_lz4 PkgConfig::navmap_zstd)
 # MRPT rawlogs are read by navmap_rawlog_reader, a program libnavmap starts for each rawlog
 # (src/io/rawlog_reader.cpp): MRPT's deserialiser can crash or allocate gigabytes on a bad file,
 # and must not do it in the host process. libnavmap itself does not link MRPT.

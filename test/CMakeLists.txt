@@ -112,3 +112,19 @@ if(NAVMAP_BUILD_APPS)
                    ${navmap_bag_dir}/hall.log.truth.tum ${CMAKE_CURRENT_BINARY_DIR}/evo)
   set_tests_properties(evo_reads_navmap_trajectories PROPERTIES FIXTURES_REQUIRED bags)
 endif()
+# ROS 2 storage (sqlite3, MCAP) on bags written by the third-party writers: the fixtures are
+# made by test/bags/storage_fixtures.py with the Python of scripts/install-deps (rosbags, mcap).
+set(navmap_bag_fixtures ${CMAKE_CURRENT_BINARY_DIR}/bag_fixtures)
+add_test(NAME bag_storage_fixtures
+  COMMAND sh -c "test -x \"$0\" || { echo \"$0: not found: run scripts/install-deps\" >&2; exit 1; }; exec \"$0\" \"$1\" \"$2\""
+          ${NAVMAP_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/bags/storage_fixtures.py
+          ${navmap_bag_fixtures})
+set_tests_properties(bag_storage_fixtures PROPERTIES FIXTURES_SETUP bag_fixtures TIMEOUT 300)
+add_executable(bag_storage_test bag_storage_test.cpp)
+target_link_libraries(bag_storage_test PRIVATE navmap::navmap navmap_test_support navmap_warnings
+                                               GTest::gtest GTest::gtest_main SQLite::SQLite3
+                                               PkgConfig::navmap_zstd PkgConfig::navmap_lz4 BZip2::BZip2)
+target_compile_definitions(bag_storage_test PRIVATE NAVMAP_BAG_FIXTURES_DIR="${navmap_bag_fixtures}")
+target_include_directories(bag_storage_test PRIVATE ${PROJECT_SOURCE_DIR}/src/io/bag)
+gtest_discover_tests(bag_storage_test DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60 TEST_PREFIX bag_storage.
+                     PROPERTIES FIXTURES_REQUIRED bag_fixtures)

@@ -1,19 +1,27 @@
 #pragma once
 /// @file
-/// Decompression of bag chunks into a buffer of the size the container declares. The size is
-/// checked against kMaxChunkBytes before anything is allocated, and the output must fill it
-/// exactly: a stream that ends early, runs long or is damaged is an error, never a partial chunk.
+/// The decompressors of bag chunks: bz2 and LZ4 frames (ROS 1 chunks; roslz4 writes LZ4
+/// frames), zstd and LZ4 frames (MCAP chunks, rosbag2 message compression). Every output is
+/// bounded by the declared size (at most kMaxChunkBytes) and grows with what the data
+/// decompresses to, not with what it declares.
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
 
 namespace navmap::io::bag {
 
-/// Decompresses `size` bytes at `data`, compressed with `method` ("bz2", "lz4" (the LZ4 frame
-/// format, as rosbag's roslz4 and MCAP write it), "zstd", or "none" / "" for stored), into
-/// `out`, which gets exactly `declared_size` bytes. Returns "" or why it failed.
-std::string Decompress(const std::string& method, const std::uint8_t* data, std::size_t size,
+/// Decompresses `size` bytes of `compression` ("bz2", "zstd", "lz4" (the LZ4 frame format), or
+/// "" / "none" for stored data) into
+/// `out`, which must come out exactly `declared_size` bytes (at most kMaxChunkBytes). Returns ""
+/// or why not ("unsupported compression", a size mismatch, the decoder's error).
+std::string Decompress(const std::string& compression, const std::uint8_t* data, std::size_t size,
                        std::uint64_t declared_size, std::vector<std::uint8_t>& out);
+
+/// Decompresses one zstd stream whose size may not be stated in its frame header (rosbag2's
+/// message compression), into at most kMaxChunkBytes. Returns "" or why not.
+std::string DecompressZstd(const std::uint8_t* data, std::size_t size,
+                           std::vector<std::uint8_t>& out);
 
 }  // namespace navmap::io::bag
