@@ -23,8 +23,9 @@ navmap_add_fuzzer(cola_a_fuzzer cola_a_fuzzer.cpp)
 navmap_add_fuzzer(cola_b_fuzzer cola_b_fuzzer.cpp)
 navmap_add_fuzzer(lms2xx_fuzzer lms2xx_fuzzer.cpp)
 # The framing of the rawlog reader's stream, as the host decodes it (src/io/rawlog_framing.hpp).
-# ROS 1 bags in memory (fmemopen), decoded and resolved as OpenLog does.
-navmap_add_fuzzer(ros1_bag_fuzzer ros1_bag_fuzzer.cpp)
+# ROS 1 bags (fmemopen) and MCAP files in memory, decoded (ROS 1 serialisation, CDR) and
+# resolved as OpenLog does.
+navmap_add_fuzzer(bag_fuzzer bag_fuzzer.cpp)
 navmap_add_fuzzer(rawlog_framing_fuzzer rawlog_framing_fuzzer.cpp)
 target_include_directories(rawlog_framing_fuzzer PRIVATE ${PROJECT_SOURCE_DIR}/src/io)
 # The MCAP reader of ROS 2 bags, from memory (src/io/bag/mcap_storage.hpp).

@@ -206,7 +206,7 @@ std::unique_ptr<LogReader> OpenRawCarmenBuffer(std::string_view data, const std:
                                                const ReaderOptions& options = {});
 std::unique_ptr<LogReader> OpenRawMrptRawlog(const std::string& path, const ReaderOptions& options = {});
 std::unique_ptr<LogReader> OpenRawRosBag(const std::string& path, const ReaderOptions& options = {});
-/// The same for a ROS 1 bag in memory; `data` must outlive the reader.
+/// The same for a ROS 1 bag or an MCAP file in memory; `data` must outlive the reader.
 std::unique_ptr<LogReader> OpenRawRosBagBuffer(std::string_view data, const std::string& name,
                                                const ReaderOptions& options = {});
 /// Wraps a raw reader with the sensor-model resolution of OpenLog.

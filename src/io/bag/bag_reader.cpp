@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "mcap_storage.hpp"
 #include "message_source.hpp"
 #include "navmap/error.hpp"
 #include "navmap/io/log_reader.hpp"
@@ -524,9 +525,14 @@ std::unique_ptr<LogReader> OpenRawRosBag(const std::string& path, const ReaderOp
 std::unique_ptr<LogReader> OpenRawRosBagBuffer(std::string_view data, const std::string& name,
                                                const ReaderOptions& options) {
   CheckBagOptions(options);
-  return std::make_unique<BagReader>(name, LogFormat::kRos1Bag, options, [&](bag::BagErrors& errors) {
-    return bag::OpenRos1BagBuffer(data, name, errors);
-  });
+  const bool mcap = data.substr(0, 8) == std::string_view("\x89MCAP0\r\n", 8);
+  return std::make_unique<BagReader>(
+      name, mcap ? LogFormat::kRos2Bag : LogFormat::kRos1Bag, options,
+      [&](bag::BagErrors& errors) -> std::unique_ptr<MessageSource> {
+        if (!mcap) return bag::OpenRos1BagBuffer(data, name, errors);
+        const auto* bytes = reinterpret_cast<const std::uint8_t*>(data.data());
+        return bag::OpenMcapStorage(std::make_unique<bag::MemoryInput>(bytes, data.size()), errors);
+      });
 }
 
 std::unique_ptr<LogReader> OpenRosBag(const std::string& path, const ReaderOptions& options) {

@@ -1,7 +1,7 @@
 /// @file
-/// The ROS 1 bag reader (container, chunks stored / bz2 / lz4, the index, the messages'
-/// decoding, topics, frames, odometry interpolation) and the sensor-model resolution on
-/// arbitrary bytes: never a crash, a hang or unbounded memory, and every scan returned is one
+/// The bag reader on a ROS 1 bag (chunks stored / bz2 / lz4, the index) or an MCAP file (chunks
+/// stored / zstd / lz4), with the messages' decoding (ROS 1 serialisation, CDR), topics, frames,
+/// odometry interpolation and the sensor-model resolution, on arbitrary bytes: never a crash, a hang or unbounded memory, and every scan returned is one
 /// the mapper can take as it is.
 
 #include <cstddef>
