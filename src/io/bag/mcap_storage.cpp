@@ -22,11 +22,14 @@
 #include <vector>
 
 #include "decompress.hpp"
+#include "mcap_catalogue.hpp"
 #include "mcap_fields.hpp"
 
 namespace navmap::io::bag {
 namespace {
 
+using mcap::Catalogue;
+using mcap::Channel;
 using mcap::Fields;
 using mcap::kRecordHeaderBytes;
 using mcap::Op;
@@ -50,68 +53,6 @@ std::uint32_t Crc32(const std::uint8_t* data, std::uint64_t size, std::uint32_t 
   }
   return static_cast<std::uint32_t>(c);
 }
-
-struct Channel {
-  std::uint16_t id = 0;
-  std::uint16_t schema = 0;
-  std::string topic;
-  std::string encoding;
-};
-
-/// What the summary or the first pass knows of the file.
-struct Catalogue {
-  std::map<std::uint16_t, std::string> schemas;  ///< id -> name
-  std::vector<Channel> channels;                 ///< in the order first seen
-  std::map<std::uint16_t, std::uint64_t> counts; ///< Statistics: messages per channel
-  std::int64_t stated_channels = -1;             ///< Statistics: the channel count
-  /// ChunkIndex: chunk record offset -> the channels it holds.
-  std::map<std::uint64_t, std::vector<std::uint16_t>> chunks;
-
-  bool AddSchema(Fields f) {
-    const std::uint16_t id = f.U16();
-    std::string name = f.String();
-    if (!f.ok() || id == 0) return false;
-    schemas.emplace(id, std::move(name));
-    return true;
-  }
-  bool AddChannel(Fields f) {
-    Channel c;
-    c.id = f.U16();
-    c.schema = f.U16();
-    c.topic = f.String();
-    c.encoding = f.String();
-    if (!f.ok()) return false;
-    const bool known = std::any_of(channels.begin(), channels.end(),
-                                   [&](const Channel& k) { return k.id == c.id; });
-    if (!known) channels.push_back(std::move(c));
-    return true;
-  }
-  bool AddStatistics(Fields f) {
-    f.Take(8 + 2);
-    stated_channels = f.U32();
-    f.Take(4 + 4 + 4 + 8 + 8);
-    const std::uint32_t bytes = f.U32();
-    if (!f.ok() || bytes % 10 != 0 || bytes > f.left()) return false;
-    for (std::uint32_t i = 0; i < bytes / 10; ++i) {
-      const std::uint16_t id = f.U16();
-      counts[id] = f.U64();
-    }
-    return f.ok();
-  }
-  bool AddChunkIndex(Fields f) {
-    f.Take(16);
-    const std::uint64_t offset = f.U64();
-    f.Take(8);
-    const std::uint32_t bytes = f.U32();
-    if (!f.ok() || bytes % 10 != 0 || bytes > f.left()) return false;
-    std::vector<std::uint16_t>& ids = chunks[offset];
-    for (std::uint32_t i = 0; i < bytes / 10; ++i) {
-      ids.push_back(f.U16());
-      f.Take(8);
-    }
-    return f.ok();
-  }
-};
 
 class McapSource final : public MessageSource {
  public:
