@@ -622,6 +622,12 @@ TEST(BagStorage, SplitBagWithAMissingFileKeepsTheOther) {
 
 TEST(BagStorage, NotABagIsAParseError) {
   EXPECT_THROW(ReadAll(Save("plain.txt", Bytes(64, 'a')), kBag), ParseError);
+  try {
+    ReadAll(Save("whole.db3.zstd", Bytes(64, 'a')), kBag);
+    ADD_FAILURE() << "no throw";
+  } catch (const ParseError& e) {
+    EXPECT_NE(std::string(e.what()).find("compression_mode FILE"), std::string::npos) << e.what();
+  }
   EXPECT_THROW(ReadAll((fs::path(testing::TempDir()) / "no_such_bag").string(), kBag), ParseError);
   const fs::path empty = fs::path(testing::TempDir()) / "bag_storage_empty_dir";
   fs::create_directories(empty);

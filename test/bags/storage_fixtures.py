@@ -23,12 +23,15 @@ import shutil
 import sys
 from pathlib import Path
 
-from mcap.writer import CompressionType
-from mcap.writer import Writer as McapWriter
-from rosbags.rosbag2 import StoragePlugin, Writer
-from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
-from rosbags.typesys import Stores, get_typestore
-from ruamel.yaml import YAML
+try:
+    from mcap.writer import CompressionType
+    from mcap.writer import Writer as McapWriter
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
+    from rosbags.typesys import Stores, get_typestore
+    from ruamel.yaml import YAML
+except ImportError as e:
+    sys.exit(f'{sys.executable}: {e}: run scripts/install-deps')
 
 TYPESTORE = get_typestore(Stores.ROS2_HUMBLE)
 STRING = 'std_msgs/msg/String'
