@@ -7,6 +7,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -69,7 +70,13 @@ std::vector<ScanPoint> CollectPoints(const Scan& scan, const std::vector<Segment
   std::vector<Eigen::Vector2d> normal_of(scan.size(), Eigen::Vector2d::Zero());
   const long n = static_cast<long>(scan.size());
   for (const Segment& s : segments) {
-    for (long i = std::max(0L, long{s.first_beam}); i <= std::min(n - 1, long{s.last_beam}); ++i) {
+    // Caller-provided beam ranges are clipped to the scan's beams, never trusted: a segment from
+    // elsewhere (or beams -100..2^20) gives its normal to the beams it covers of this scan, none
+    // when it covers none (HostileCorrelator.NonFiniteBeamsAndSegmentsOutOfRangeAreNoCrash).
+    const long first = std::max(0L, long{s.first_beam});
+    const long last = std::min(n - 1, long{s.last_beam});
+    for (long i = first; i <= last; ++i) {
+      assert(i >= 0 && i < n);
       normal_of[static_cast<std::size_t>(i)] = s.normal();
     }
   }
@@ -135,6 +142,7 @@ class Problem {
   // Distance of term t at pose T (for the inlier count).
   double Distance(const Pose2& T, const Term& t) const {
     if (t.map_segment < 0) return (T * t.p - t.q).norm();
+    assert(static_cast<std::size_t>(t.map_segment) < map_.segments().size());
     const Line& l = map_.segments()[static_cast<std::size_t>(t.map_segment)].segment.line;
     if (params_.matcher == Matcher::kSegmentSegment) {
       return 0.5 * (l.Distance(T * t.p) + l.Distance(T * t.p2));
@@ -469,8 +477,11 @@ MatchResult Correlator::Match(const NavMap& map, const Scan& scan,
     use_prior = false;  // no information: the prior only gives the initial guess
     result.message = "the prior's covariance is not usable (singular or not finite): not used";
   }
+  // A scan beyond the limits is matched as its sanitized copy; one whose valid beams' angles do
+  // not increase throws InvalidArgument (ConsistentScan, scan.hpp).
   Scan checked;
-  const Scan& safe = scan.Consistent() ? scan : (checked = scan, checked.Sanitize(), checked);
+  long sanitized = 0;
+  const Scan& safe = ConsistentScan(scan, checked, sanitized);
   const std::vector<ScanPoint> points = CollectPoints(safe, segments, params_.point_stride);
   result.scan_points = static_cast<int>(points.size());
   const Problem assoc(map, params_, points, segments);

@@ -1,15 +1,69 @@
 #include "navmap/matching/incremental_mapper.hpp"
 
+#include <algorithm>
+#include <cassert>
 #include <chrono>
 #include <cmath>
+#include <string>
 
 namespace navmap {
 
 namespace {
-using Clock = std::chrono::steady_clock;
-double Ms(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double, std::milli>(b - a).count();
+
+/// Adds the milliseconds of its lifetime to a StepResult field: one timer per timed phase.
+class ScopedTimer {
+ public:
+  explicit ScopedTimer(double& total_ms) : total_ms_(total_ms), start_(Clock::now()) {}
+  ~ScopedTimer() {
+    total_ms_ += std::chrono::duration<double, std::milli>(Clock::now() - start_).count();
+  }
+  ScopedTimer(const ScopedTimer&) = delete;
+  ScopedTimer& operator=(const ScopedTimer&) = delete;
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  double& total_ms_;
+  Clock::time_point start_;
+};
+
+bool FromOdometry(Prediction p) {
+  return p == Prediction::kOdometry || p == Prediction::kOdometryStep;
 }
+
+/// Segments whose beams index `scan` (first_beam <= last_beam < scan.size()).
+[[maybe_unused]] bool BeamsIndexScan(const std::vector<Segment>& segments, const Scan& scan) {
+  return std::all_of(segments.begin(), segments.end(), [&scan](const Segment& s) {
+    return s.first_beam >= 0 && s.first_beam <= s.last_beam &&
+           static_cast<std::size_t>(s.last_beam) < scan.size();
+  });
+}
+
+/// Throws InvalidArgument naming the first caller-provided segment whose beams do not index
+/// `scan`.
+void CheckSegmentBeams(const std::vector<Segment>& segments, const Scan& scan) {
+  for (std::size_t k = 0; k < segments.size(); ++k) {
+    const Segment& s = segments[k];
+    if (s.first_beam >= 0 && s.first_beam <= s.last_beam &&
+        static_cast<std::size_t>(s.last_beam) < scan.size()) {
+      continue;
+    }
+    throw InvalidArgument("IncrementalMapper::Process: segment " + std::to_string(k) +
+                          " has beams " + std::to_string(s.first_beam) + ".." +
+                          std::to_string(s.last_beam) + ", not a range of the scan's " +
+                          std::to_string(scan.size()) + " beams (0 <= first_beam <= last_beam < " +
+                          std::to_string(scan.size()) + ")");
+  }
+}
+
+/// The map's invariant: segment ids are indices (nav_map.hpp).
+[[maybe_unused]] bool IdsAreIndices(const NavMap& map) {
+  const std::vector<MapSegment>& segments = map.segments();
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    if (segments[i].id != static_cast<int>(i)) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 const char* ToString(Prediction p) {
@@ -77,82 +131,118 @@ MatchResult IncrementalMapper::MatchFrom(const Scan& scan, const Predicted& pred
   return correlator_.Match(map_, scan, segmentation_.segments, prior, params_.use_prior);
 }
 
-// The scan itself when it is within the limits (always, from the readers), else a sanitized copy.
-const Scan& IncrementalMapper::SafeScan(const Scan& scan, long& sanitized) {
-  if (scan.Consistent()) return scan;
-  checked_ = scan;
-  sanitized = checked_.Sanitize();
-  return checked_;
-}
-
 StepResult IncrementalMapper::Process(const Scan& scan) {
-  const auto t0 = Clock::now();
-  long sanitized = 0;
-  const Scan& safe = SafeScan(scan, sanitized);
-  segmenter_.Run(safe, segmentation_);
-  StepResult step = Step(safe, Ms(t0, Clock::now()));
-  step.sanitized = sanitized;
+  StepResult step;
+  const Scan* safe = nullptr;
+  {
+    const ScopedTimer timer(step.t_segment_ms);
+    safe = &ConsistentScan(scan, checked_, step.sanitized);
+    segmenter_.Run(*safe, segmentation_);
+  }
+  assert(BeamsIndexScan(segmentation_.segments, *safe));
+  Step(*safe, step);
   return step;
 }
 
 StepResult IncrementalMapper::Process(const Scan& scan, const std::vector<Segment>& segments) {
-  long sanitized = 0;
-  const Scan& safe = SafeScan(scan, sanitized);
+  StepResult step;
+  const Scan& safe = ConsistentScan(scan, checked_, step.sanitized);
+  CheckSegmentBeams(segments, safe);
   segmentation_.segments = segments;
   segmentation_.diagnostics = SegmentationDiagnostics{};
-  StepResult step = Step(safe, 0.0);
-  step.sanitized = sanitized;
+  Step(safe, step);
   return step;
 }
 
-StepResult IncrementalMapper::Step(const Scan& scan, double t_segment_ms) {
-  StepResult step;
-  const auto t1 = Clock::now();
+// The mapping loop of the paper's section 7, one scan (segmented already) at a time.
+void IncrementalMapper::Step(const Scan& scan, StepResult& step) {
   step.segments = static_cast<int>(segmentation_.segments.size());
-  const Pose2 T_robot_sensor = scan.T_robot_sensor;
-  if (scans_ == 0) {
-    // The first segmented scan is the basic map, in the frame of the first odometry pose.
-    const bool odom = params_.use_odometry && scan.T_odom_robot;
-    T_map_robot_ = odom ? *scan.T_odom_robot : Pose2();
-    step.prediction = Prediction::kFirstScan;
-  } else {
-    Predicted pred = Predict(scan);
-    step.prediction = pred.kind;
-    step.match = MatchFrom(scan, pred);
-    const bool from_odometry =
-        pred.kind == Prediction::kOdometry || pred.kind == Prediction::kOdometryStep;
-    if (from_odometry) recent_steps_.Add(T_odom_robot_prev_->Between(*scan.T_odom_robot));
-    if (from_odometry &&
-        step.match.inlier_fraction() < params_.retry_below_fraction) {
-      // A weak match from the odometry: an odometry spike puts the start outside the gates.
-      const Predicted cv = ConstantVelocity();
-      MatchResult alternative = MatchFrom(scan, cv);
-      step.retried = true;
-      if (alternative.usable() && alternative.inliers > step.match.inliers) {
-        step.match = alternative;
-        step.prediction = cv.kind;
-        pred = cv;
-      }
+  {
+    const ScopedTimer timer(step.t_match_ms);
+    if (scans_ == 0) {
+      // Section 7: "The basic navigation map is the first segmented scan."
+      Initialise(scan, step);
+    } else {
+      // Section 7: the internal localisation (dead reckoning, [Von96]) tracks the pose between
+      // scans and accumulates its errors.
+      const Predicted predicted = PredictPose(scan, step);
+      // Section 7: the errors are corrected "by correlating the present laser image and last
+      // navigation map" (segment-point correlation, eq. 9), tried again when that is weak.
+      const Predicted matched_from = Match(scan, predicted, step);
+      // Section 7: the correlation gives the corrected position and orientation.
+      Accept(scan, matched_from, step);
     }
-    const Pose2 T_map_robot =
-        step.match.usable() ? step.match.T_map_sensor * T_robot_sensor.Inverse() : pred.T_map_robot;
-    velocity_ = T_map_robot_.Between(T_map_robot);
-    T_map_robot_ = T_map_robot;
   }
-  const auto t2 = Clock::now();
-  if (scans_ == 0 || step.match.usable()) {
-    map_.Insert(segmentation_.segments, scan, T_map_robot_ * T_robot_sensor);
-    step.inserted = true;
+  {
+    const ScopedTimer timer(step.t_map_ms);
+    // Section 7: "The new segments of laser image can be merged in the last navigation map."
+    Insert(scan, step);
   }
-  const auto t3 = Clock::now();
+  Remember(scan, step);
+}
+
+// Initialise: the map's frame is that of the first odometry pose (identity without one).
+void IncrementalMapper::Initialise(const Scan& scan, StepResult& step) {
+  const bool odom = params_.use_odometry && scan.T_odom_robot;
+  T_map_robot_ = odom ? *scan.T_odom_robot : Pose2();
+  step.prediction = Prediction::kFirstScan;
+}
+
+// Predict: the odometry increment (or constant velocity); odometry steps are remembered for
+// judging later steps of logs without usable time.
+IncrementalMapper::Predicted IncrementalMapper::PredictPose(const Scan& scan, StepResult& step) {
+  const Predicted predicted = Predict(scan);
+  step.prediction = predicted.kind;
+  if (FromOdometry(predicted.kind)) {
+    recent_steps_.Add(T_odom_robot_prev_->Between(*scan.T_odom_robot));
+  }
+  return predicted;
+}
+
+// Match, with its retry: a weak match from the odometry (an odometry spike puts the start outside
+// the gates) is tried again from constant velocity, and the alternative kept when it is usable
+// and has more inliers. Returns the prediction the kept match started from.
+IncrementalMapper::Predicted IncrementalMapper::Match(const Scan& scan, const Predicted& predicted,
+                                                      StepResult& step) const {
+  step.match = MatchFrom(scan, predicted);
+  if (!FromOdometry(predicted.kind) ||
+      !(step.match.inlier_fraction() < params_.retry_below_fraction)) {
+    return predicted;
+  }
+  step.retried = true;
+  const Predicted cv = ConstantVelocity();
+  MatchResult alternative = MatchFrom(scan, cv);
+  if (!(alternative.usable() && alternative.inliers > step.match.inliers)) return predicted;
+  step.match = std::move(alternative);
+  step.prediction = cv.kind;
+  return cv;
+}
+
+// Accept: the matched pose when the match is usable, else the prediction (the scan is then not
+// inserted); the increment becomes the constant-velocity motion.
+void IncrementalMapper::Accept(const Scan& scan, const Predicted& matched_from,
+                               const StepResult& step) {
+  const Pose2 T_map_robot = step.match.usable()
+                                ? step.match.T_map_sensor * scan.T_robot_sensor.Inverse()
+                                : matched_from.T_map_robot;
+  velocity_ = T_map_robot_.Between(T_map_robot);
+  T_map_robot_ = T_map_robot;
+}
+
+// Insert: the first scan, and every scan with a usable match, into the map at the accepted pose.
+void IncrementalMapper::Insert(const Scan& scan, StepResult& step) {
+  if (scans_ != 0 && !step.match.usable()) return;
+  map_.Insert(segmentation_.segments, scan, T_map_robot_ * scan.T_robot_sensor);
+  step.inserted = true;
+  assert(IdsAreIndices(map_));
+}
+
+// What the next step predicts from.
+void IncrementalMapper::Remember(const Scan& scan, StepResult& step) {
   if (scan.T_odom_robot) T_odom_robot_prev_ = scan.T_odom_robot;
   stamp_prev_s_ = scan.stamp_s;
   ++scans_;
   step.T_map_robot = T_map_robot_;
-  step.t_segment_ms = t_segment_ms;
-  step.t_match_ms = Ms(t1, t2);
-  step.t_map_ms = Ms(t2, t3);
-  return step;
 }
 
 }  // namespace navmap

@@ -4,6 +4,11 @@
 /// scan is the map; each new scan is segmented, predicted by dead reckoning, correlated with
 /// the map (Ceres, odometry prior), and, when the match is usable, merged into the map. When it
 /// is not, the pose follows dead reckoning and the scan is not inserted.
+///
+/// One step (Process) runs these phases, each one named function:
+///   initialise (first scan only) | predict -> match (with its retry) -> accept;  then insert.
+/// StepResult times them: t_segment_ms (the scan's check and segmentation), t_match_ms
+/// (initialise or predict, match, accept), t_map_ms (insert).
 
 #include <optional>
 #include <string>
@@ -68,9 +73,9 @@ struct StepResult {
   /// Beams and poses of the scan beyond navmap/limits.hpp that were set aside (Scan::Sanitize):
   /// invalid beams, dropped odometry. The readers never return such scans; a caller may.
   long sanitized = 0;
-  double t_segment_ms = 0.0;
-  double t_match_ms = 0.0;
-  double t_map_ms = 0.0;
+  double t_segment_ms = 0.0;     ///< checking and segmenting the scan [ms] (0 for given segments)
+  double t_match_ms = 0.0;       ///< initialise, or predict, match (and retry) and accept [ms]
+  double t_map_ms = 0.0;         ///< inserting into the map [ms]
 };
 
 class IncrementalMapper {
@@ -79,10 +84,20 @@ class IncrementalMapper {
   explicit IncrementalMapper(const MapperParams& params = {});
 
   /// The top-level step for one scan.
+  /// The scan at the API edge (ConsistentScan, scan.hpp): a scan that is not Consistent() is
+  /// processed as its Sanitize()d copy, and what Sanitize changed is counted in
+  /// StepResult::sanitized, never thrown: ranges and angles of different lengths (cut to the
+  /// shorter), missing statuses, valid beams with a non-finite or far angle or a range beyond
+  /// limits::kMaxRangeM, poses beyond the limits. A scan Sanitize cannot repair, one whose valid
+  /// beams' angles do not increase with the index, throws InvalidArgument naming the beams; the
+  /// mapper is then unchanged.
   StepResult Process(const Scan& scan);
   /// The same step for a scan already segmented (in the sensor frame, beam order, e.g. by a
   /// successive segmenter while the scan streamed in): the mapper's own segmenter is skipped.
   /// With the segments that segmenter would give, the result is the same as Process(scan).
+  /// The scan is checked as by Process(scan); then every segment's beams must index it
+  /// (0 <= first_beam <= last_beam < the size of the scan, sanitized if it was), else
+  /// InvalidArgument names the first segment that does not, and the mapper is unchanged.
   StepResult Process(const Scan& scan, const std::vector<Segment>& segments);
 
   [[nodiscard]] const NavMap& map() const { return map_; }
@@ -95,11 +110,18 @@ class IncrementalMapper {
     Eigen::Matrix3d covariance;
     Prediction kind;
   };
+  // The step and its phases (paper section 7), in order.
+  void Step(const Scan& scan, StepResult& step);
+  void Initialise(const Scan& scan, StepResult& step);
+  Predicted PredictPose(const Scan& scan, StepResult& step);
+  Predicted Match(const Scan& scan, const Predicted& predicted, StepResult& step) const;
+  void Accept(const Scan& scan, const Predicted& matched_from, const StepResult& step);
+  void Insert(const Scan& scan, StepResult& step);
+  void Remember(const Scan& scan, StepResult& step);
+
   Predicted Predict(const Scan& scan) const;
   Predicted ConstantVelocity() const;
-  StepResult Step(const Scan& scan, double t_segment_ms);
   MatchResult MatchFrom(const Scan& scan, const Predicted& pred) const;
-  const Scan& SafeScan(const Scan& scan, long& sanitized);
 
   MapperParams params_;
   Segmenter segmenter_;

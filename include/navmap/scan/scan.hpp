@@ -8,10 +8,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "navmap/error.hpp"
 #include "navmap/geometry/pose2.hpp"
 #include "navmap/limits.hpp"
 
@@ -111,25 +113,50 @@ struct Scan {
   }
 
   /// True when the scan is safe to process as it is: an angle and a status for every range,
-  /// every valid beam with an angle within two turns and a range in (0, limits::kMaxRangeM], poses
-  /// within limits::kMaxCoordinateM and kMaxHeadingRad. The readers only return such scans.
-  [[nodiscard]] bool Consistent() const {
+  /// every valid beam with an angle within two turns and a range in (0, limits::kMaxRangeM], the
+  /// angles of the valid beams increasing strictly with the beam index, poses within
+  /// limits::kMaxCoordinateM and kMaxHeadingRad. The readers only return such scans.
+  [[nodiscard]] bool Consistent() const { return Inconsistency().empty(); }
+
+  /// What makes the scan not Consistent() (the first rule broken, naming the beam or the pose and
+  /// its values), or "" when it is.
+  [[nodiscard]] std::string Inconsistency() const {
     const std::size_t n = ranges_m.size();
-    if (angles_rad.size() != n || status.size() != n || !PoseWithinLimits(T_robot_sensor) ||
-        (T_odom_robot && !PoseWithinLimits(*T_odom_robot))) {
-      return false;
+    if (angles_rad.size() != n || status.size() != n) {
+      return "Scan: " + std::to_string(angles_rad.size()) + " angles and " +
+             std::to_string(status.size()) + " statuses for " + std::to_string(n) +
+             " ranges (one of each per beam)";
     }
+    if (!PoseWithinLimits(T_robot_sensor)) return "Scan: " + PoseProblem("T_robot_sensor", T_robot_sensor);
+    if (T_odom_robot && !PoseWithinLimits(*T_odom_robot)) {
+      return "Scan: " + PoseProblem("T_odom_robot", *T_odom_robot);
+    }
+    const std::size_t none = n;  // no valid beam yet
+    std::size_t previous = none;
     for (std::size_t i = 0; i < n; ++i) {
-      if (status[i] == BeamStatus::kValid && !BeamWithinLimits(i)) return false;
+      if (status[i] != BeamStatus::kValid) continue;
+      if (!BeamWithinLimits(i)) {
+        return "Scan: valid beam " + std::to_string(i) + " (angle " + Number(angles_rad[i]) +
+               " rad, range " + Number(ranges_m[i]) +
+               " m) needs an angle within two turns (|angle| <= 2 limits::kMaxFieldOfViewRad) "
+               "and a range in (0, limits::kMaxRangeM]";
+      }
+      if (previous != none && !(angles_rad[i] > angles_rad[previous])) {
+        return "Scan: the angle of valid beam " + std::to_string(i) + " (" + Number(angles_rad[i]) +
+               " rad) is not above that of valid beam " + std::to_string(previous) + " (" +
+               Number(angles_rad[previous]) + " rad): beam angles must increase with the index";
+      }
+      previous = i;
     }
-    return true;
+    return {};
   }
 
   /// Makes the scan Consistent(): ranges and angles cut to the shorter of the two, missing
   /// statuses classified, valid beams with an angle or a range beyond the limits made invalid
   /// (a range beyond kMaxRangeM: kMaxRange; otherwise kNotFinite), odometry beyond the limits
   /// dropped, a mounting beyond them set to identity.
-  /// Returns how many beams and poses it changed.
+  /// Returns how many beams and poses it changed. It does not reorder beams: a scan whose valid
+  /// beams' angles do not increase stays not Consistent() (see ConsistentScan).
   long Sanitize() {
     long changed = 0;
     const std::size_t n = std::min(ranges_m.size(), angles_rad.size());
@@ -165,6 +192,16 @@ struct Scan {
   }
 
  private:
+  static std::string Number(double v) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.9g", v);
+    return text;
+  }
+  static std::string PoseProblem(const char* name, const Pose2& T) {
+    return std::string(name) + " (" + Number(T.x()) + ", " + Number(T.y()) + ", " +
+           Number(T.theta()) +
+           ") is not finite or beyond limits::kMaxCoordinateM / limits::kMaxHeadingRad";
+  }
   /// A beam's angle lies within two turns of the x axis (a field of view of at most
   /// limits::kMaxFieldOfViewRad that starts within one), its range in (0, kMaxRangeM].
   [[nodiscard]] bool BeamWithinLimits(std::size_t i) const {
@@ -172,5 +209,23 @@ struct Scan {
            ranges_m[i] <= limits::kMaxRangeM;
   }
 };
+
+/// The rule at the API edge (Segmenter::Run, IncrementalMapper::Process, Correlator::Match):
+/// - a Consistent() scan is processed as it is (the readers only return such scans);
+/// - otherwise a copy (`copy`) is Sanitize()d and processed, and `sanitized` is what Sanitize
+///   changed: what it repairs (ranges and angles of different lengths, missing statuses, valid
+///   beams with a non-finite or far angle or a range beyond limits::kMaxRangeM, poses beyond the
+///   limits) is bad sensor data, set aside and counted, never thrown;
+/// - what it cannot repair (valid beams whose angles do not increase with the index) is a
+///   caller's error: InvalidArgument naming the two beams and their angles.
+/// Returns `scan` or `copy`.
+inline const Scan& ConsistentScan(const Scan& scan, Scan& copy, long& sanitized) {
+  sanitized = 0;
+  if (scan.Consistent()) return scan;
+  copy = scan;
+  sanitized = copy.Sanitize();
+  if (std::string why = copy.Inconsistency(); !why.empty()) throw InvalidArgument(why);
+  return copy;
+}
 
 }  // namespace navmap

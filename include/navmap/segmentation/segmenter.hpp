@@ -102,8 +102,13 @@ class Segmenter {
     Run(scan, out);
     return out;
   }
+  /// A scan that is not Consistent() is segmented as its Sanitize()d copy; one whose valid
+  /// beams' angles do not increase throws InvalidArgument (the rule of ConsistentScan).
   void Run(const Scan& scan, SegmentationResult& out) {
-    std::visit([&](auto& s) { s.Run(scan, out); }, impl_);
+    Scan copy;
+    long sanitized = 0;
+    const Scan& safe = ConsistentScan(scan, copy, sanitized);
+    std::visit([&](auto& s) { s.Run(safe, out); }, impl_);
   }
   const ScanPoints& Preprocess(const Scan& scan) {
     return std::visit([&](auto& s) -> const ScanPoints& { return s.Preprocess(scan); }, impl_);
