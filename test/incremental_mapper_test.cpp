@@ -1,0 +1,322 @@
+/// @file
+/// The incremental mapper's step, phase by phase, on simulated scans with exact ground truth:
+/// the first scan (initialise), an odometry jump (predict), an odometry spike (the match's
+/// retry), an unusable match (accept keeps the prediction, nothing is inserted), the parameters'
+/// validation, and the checks at the API edge (sanitized scans, scans and segments that throw).
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "navmap/error.hpp"
+#include "navmap/matching/incremental_mapper.hpp"
+#include "navmap/segmentation/segmenter.hpp"
+#include "navmap/sim/simulator.hpp"
+#include "navmap/sim/world.hpp"
+
+namespace navmap {
+namespace {
+
+/// The odometry frame's pose in the world: odometry is exact, but not in world coordinates, so
+/// that a map in the first odometry pose's frame is told apart from one in the world's.
+const Pose2 kT_odom_world(1.5, -0.5, 0.4);
+
+/// A straight drive through the room-with-boxes world, 0.1 m and 0.01 rad per scan, 0.1 s apart.
+Pose2 Truth(int k) { return Pose2(4.0 + 0.1 * k, 1.5, 0.2 + 0.01 * k); }
+
+/// The scan taken at Truth(k) with exact odometry (moved by `odometry_error`, in the robot frame).
+Scan ScanAt(int k, const Pose2& odometry_error = Pose2()) {
+  static const sim::World world = sim::RoomWithBoxesWorld();
+  static const sim::Simulator simulator(sim::HokuyoUtm30lx());
+  Scan scan = simulator.Simulate(world, Truth(k), 100 + static_cast<std::uint64_t>(k)).scan;
+  scan.T_odom_robot = kT_odom_world * Truth(k) * odometry_error;
+  scan.stamp_s = 0.1 * k;
+  return scan;
+}
+
+/// How far `estimate` (map frame = odometry frame) is from the truth of scan k [m].
+double ErrorM(const Pose2& estimate, int k) {
+  return (kT_odom_world * Truth(k)).Between(estimate).translation().norm();
+}
+
+bool SamePose(const Pose2& a, const Pose2& b) {
+  return a.x() == b.x() && a.y() == b.y() && a.theta() == b.theta();
+}
+
+std::string Describe(const StepResult& s) {
+  return std::string(ToString(s.prediction)) + ", match " + ToString(s.match.status) + " (" +
+         std::to_string(s.match.inliers) + "/" + std::to_string(s.match.scan_points) +
+         " inliers) " + s.match.message + ", pose " + std::to_string(s.T_map_robot.x()) + " " +
+         std::to_string(s.T_map_robot.y()) + " " + std::to_string(s.T_map_robot.theta());
+}
+
+/// What `f` throws as InvalidArgument ("" if nothing).
+template <typename F>
+std::string InvalidArgumentOf(F&& f) {
+  try {
+    f();
+  } catch (const InvalidArgument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(IncrementalMapperStep, FirstScanIsTheMapInTheFrameOfItsOdometryPose) {
+  IncrementalMapper mapper;
+  const Scan first = ScanAt(0);
+  const StepResult step = mapper.Process(first);
+  EXPECT_EQ(step.prediction, Prediction::kFirstScan);
+  EXPECT_STREQ(ToString(step.prediction), "first-scan");
+  EXPECT_TRUE(SamePose(step.T_map_robot, *first.T_odom_robot)) << Describe(step);
+  EXPECT_EQ(step.match.status, MatchStatus::kEmptyMap);
+  EXPECT_TRUE(step.inserted);
+  EXPECT_FALSE(step.retried);
+  EXPECT_GT(step.segments, 3);
+  EXPECT_EQ(step.sanitized, 0);
+  EXPECT_GE(step.t_segment_ms, 0.0);
+  EXPECT_EQ(mapper.scans(), 1);
+  EXPECT_FALSE(mapper.map().empty());
+
+  // Without odometry, or told to ignore it, the map's frame is the first scan's.
+  Scan without = first;
+  without.T_odom_robot.reset();
+  IncrementalMapper no_odometry;
+  EXPECT_TRUE(SamePose(no_odometry.Process(without).T_map_robot, Pose2()));
+  MapperParams ignore;
+  ignore.use_odometry = false;
+  IncrementalMapper ignoring(ignore);
+  EXPECT_TRUE(SamePose(ignoring.Process(first).T_map_robot, Pose2()));
+
+  // The second scan lands where the odometry frame says (exact odometry, a good match).
+  const StepResult second = mapper.Process(ScanAt(1));
+  EXPECT_EQ(second.prediction, Prediction::kOdometry) << Describe(second);
+  EXPECT_TRUE(second.match.usable()) << Describe(second);
+  EXPECT_TRUE(second.inserted);
+  EXPECT_LT(ErrorM(second.T_map_robot, 1), 0.03) << Describe(second);
+}
+
+TEST(IncrementalMapperStep, OdometryJumpIsPredictedByConstantVelocity) {
+  IncrementalMapper mapper;
+  const Pose2 jump(3.0, 0.0, 0.0);  // from scan 4 on, the odometry is 3 m ahead: a jump
+  for (int k = 0; k < 7; ++k) {
+    const StepResult step = mapper.Process(ScanAt(k, k >= 4 ? jump : Pose2()));
+    const Prediction expected = k == 0 ? Prediction::kFirstScan
+                                : k == 4 ? Prediction::kOdometryJump
+                                         : Prediction::kOdometry;
+    EXPECT_EQ(step.prediction, expected) << "scan " << k << ": " << Describe(step);
+    EXPECT_TRUE(step.inserted) << "scan " << k << ": " << Describe(step);
+    // The jump moves neither that scan nor the ones after it (their increments are sound).
+    EXPECT_LT(ErrorM(step.T_map_robot, k), 0.05) << "scan " << k << ": " << Describe(step);
+  }
+  EXPECT_STREQ(ToString(Prediction::kOdometryJump), "odometry-jump");
+}
+
+TEST(IncrementalMapperStep, WeakOdometryMatchIsRetriedFromConstantVelocity) {
+  // Scans 1 s apart; scan 3's odometry is 1.5 m and 0.2 rad off for that scan only: below the
+  // jump bounds (0.5 m + 2 m/s * 1 s, 0.3 rad + 2 rad/s * 1 s) it is a prediction, but one that
+  // starts the match outside the gates, so that the match is weak.
+  const auto run = [](const MapperParams& params) {
+    IncrementalMapper mapper(params);
+    std::vector<StepResult> steps;
+    for (int k = 0; k < 6; ++k) {
+      Scan scan = ScanAt(k, k == 3 ? Pose2(0.0, 1.5, 0.2) : Pose2());
+      scan.stamp_s = k;
+      steps.push_back(mapper.Process(scan));
+    }
+    return steps;
+  };
+  // The spike is two bad increments, into it (scan 3) and out of it (scan 4): both are retried,
+  // and the alternative from constant velocity, the better match, is the one kept.
+  const std::vector<StepResult> steps = run(MapperParams{});
+  for (int k = 1; k < 6; ++k) {
+    const StepResult& s = steps[static_cast<std::size_t>(k)];
+    const bool spike = k == 3 || k == 4;
+    EXPECT_EQ(s.retried, spike) << "scan " << k << ": " << Describe(s);
+    EXPECT_EQ(s.prediction, spike ? Prediction::kConstantVelocity : Prediction::kOdometry)
+        << "scan " << k << ": " << Describe(s);
+    EXPECT_TRUE(s.match.usable()) << "scan " << k << ": " << Describe(s);
+    EXPECT_GE(s.match.inlier_fraction(), MapperParams{}.retry_below_fraction) << Describe(s);
+    EXPECT_TRUE(s.inserted) << "scan " << k << ": " << Describe(s);
+    EXPECT_LT(ErrorM(s.T_map_robot, k), 0.05) << "scan " << k << ": " << Describe(s);
+  }
+
+  // retry_below_fraction = 0 never retries.
+  MapperParams never;
+  never.retry_below_fraction = 0.0;
+  for (const StepResult& s : run(never)) EXPECT_FALSE(s.retried) << Describe(s);
+}
+
+TEST(IncrementalMapperStep, UnusableMatchKeepsThePredictionAndInsertsNothing) {
+  IncrementalMapper mapper;
+  const StepResult first = mapper.Process(ScanAt(0));
+  const std::size_t map_segments = mapper.map().segments().size();
+  // Scan 1 sees nothing: every beam is "no return", so there is nothing to match.
+  Scan blind = ScanAt(1);
+  for (double& r : blind.ranges_m) r = blind.sensor.max_range_m;
+  blind.Classify();
+  const StepResult step = mapper.Process(blind);
+  EXPECT_EQ(step.prediction, Prediction::kOdometry);
+  EXPECT_FALSE(step.match.usable()) << Describe(step);
+  EXPECT_FALSE(step.inserted);
+  EXPECT_EQ(step.segments, 0);
+  EXPECT_EQ(mapper.map().segments().size(), map_segments);
+  // The pose is the prediction: the first estimate moved by the odometry increment.
+  const Pose2 predicted = first.T_map_robot * ScanAt(0).T_odom_robot->Between(*blind.T_odom_robot);
+  EXPECT_TRUE(SamePose(step.T_map_robot, predicted)) << Describe(step);
+  EXPECT_EQ(mapper.scans(), 2);
+  // The next scan matches again, against the map of scan 0.
+  const StepResult next = mapper.Process(ScanAt(2));
+  EXPECT_TRUE(next.match.usable()) << Describe(next);
+  EXPECT_TRUE(next.inserted);
+  EXPECT_LT(ErrorM(next.T_map_robot, 2), 0.05) << Describe(next);
+}
+
+TEST(MapperParamsValidate, NamesEveryBrokenFieldWithItsValue) {
+  EXPECT_TRUE(MapperParams{}.Validate().empty());
+  MapperParams p;
+  p.retry_below_fraction = 1.5;
+  p.motion.max_speed_mps = 0.0;
+  p.correlator.initial_gate_m = -1.0;
+  const std::vector<Violation> v = p.Validate();
+  const auto has = [&v](const std::string& field, const std::string& value) {
+    for (const Violation& x : v) {
+      if (x.field.find(field) != std::string::npos && x.value == value && !x.rule.empty()) {
+        return true;
+      }
+    }
+    return false;
+  };
+  std::string all;
+  for (const Violation& x : v) all += x.field + " = " + x.value + ": " + x.rule + "\n";
+  EXPECT_TRUE(has("retry_below_fraction", "1.5")) << all;
+  EXPECT_TRUE(has("max_speed_mps", "0")) << all;
+  EXPECT_TRUE(has("initial_gate_m", "-1")) << all;
+
+  const std::string what = InvalidArgumentOf([&p] { IncrementalMapper mapper(p); });
+  EXPECT_NE(what.find("retry_below_fraction"), std::string::npos) << what;
+  EXPECT_NE(what.find("max_speed_mps"), std::string::npos) << what;
+  EXPECT_NE(what.find("initial_gate_m"), std::string::npos) << what;
+
+  MapperParams negative;
+  negative.retry_below_fraction = -0.1;
+  EXPECT_NE(InvalidArgumentOf([&negative] { IncrementalMapper mapper(negative); })
+                .find("retry_below_fraction"),
+            std::string::npos);
+  MapperParams bounds;
+  bounds.retry_below_fraction = 1.0;  // the range's ends are valid
+  EXPECT_TRUE(bounds.Validate().empty());
+  bounds.retry_below_fraction = 0.0;
+  EXPECT_TRUE(bounds.Validate().empty());
+}
+
+TEST(ScanAtTheApiEdge, InconsistencyNamesTheBrokenRule) {
+  Scan scan = ScanAt(0);
+  EXPECT_EQ(scan.Inconsistency(), "");
+  EXPECT_TRUE(scan.Consistent());
+
+  Scan sizes = scan;
+  sizes.angles_rad.pop_back();
+  EXPECT_NE(sizes.Inconsistency().find("angles and"), std::string::npos) << sizes.Inconsistency();
+
+  Scan far = scan;
+  far.T_odom_robot = Pose2(1e300, 0.0, 0.0);
+  EXPECT_NE(far.Inconsistency().find("T_odom_robot"), std::string::npos) << far.Inconsistency();
+
+  Scan decreasing = scan;
+  std::size_t a = 0;
+  while (!decreasing.valid(a)) ++a;
+  std::size_t b = a + 1;
+  while (!decreasing.valid(b)) ++b;
+  decreasing.angles_rad[b] = decreasing.angles_rad[a] - 0.01;
+  EXPECT_FALSE(decreasing.Consistent());
+  const std::string why = decreasing.Inconsistency();
+  EXPECT_NE(why.find("valid beam " + std::to_string(b)), std::string::npos) << why;
+  EXPECT_NE(why.find("valid beam " + std::to_string(a)), std::string::npos) << why;
+  EXPECT_NE(why.find("increase"), std::string::npos) << why;
+
+  // Equal angles do not increase either; an invalid beam's angle is not looked at.
+  Scan equal = scan;
+  equal.angles_rad[b] = equal.angles_rad[a];
+  EXPECT_FALSE(equal.Consistent());
+  Scan invalid_beam = scan;
+  invalid_beam.status[b] = BeamStatus::kNotFinite;
+  invalid_beam.angles_rad[b] = invalid_beam.angles_rad[a] - 0.01;
+  EXPECT_TRUE(invalid_beam.Consistent()) << invalid_beam.Inconsistency();
+}
+
+TEST(ScanAtTheApiEdge, WhatSanitizeRepairsIsCountedNotThrown) {
+  IncrementalMapper mapper;
+  mapper.Process(ScanAt(0));
+  Scan scan = ScanAt(1);
+  scan.angles_rad.resize(scan.angles_rad.size() - 3);  // three ranges without an angle
+  scan.status.resize(10);                              // statuses missing
+  const StepResult step = mapper.Process(scan);
+  EXPECT_EQ(step.sanitized, 3);  // the three ranges cut; the missing statuses are classified
+  EXPECT_TRUE(step.match.usable()) << Describe(step);
+
+  Segmenter segmenter;
+  EXPECT_FALSE(segmenter.Run(scan).segments.empty());
+}
+
+TEST(ScanAtTheApiEdge, AnglesThatDoNotIncreaseThrowInvalidArgument) {
+  IncrementalMapper mapper;
+  const Scan first = ScanAt(0);
+  mapper.Process(first);
+  Scan reversed = ScanAt(1);  // beams in the wrong order: Sanitize cannot repair that
+  std::reverse(reversed.angles_rad.begin(), reversed.angles_rad.end());
+
+  const std::string what = InvalidArgumentOf([&] { mapper.Process(reversed); });
+  EXPECT_NE(what.find("must increase with the index"), std::string::npos) << what;
+  EXPECT_EQ(mapper.scans(), 1);  // the mapper is unchanged
+  EXPECT_NE(InvalidArgumentOf([&] { mapper.Process(reversed, {}); }).find("increase"),
+            std::string::npos);
+
+  Segmenter segmenter;
+  EXPECT_NE(InvalidArgumentOf([&] { (void)segmenter.Run(reversed); }).find("increase"),
+            std::string::npos);
+
+  const Correlator correlator;
+  PosePrior prior;
+  prior.T_map_sensor = *ScanAt(1).T_odom_robot;
+  EXPECT_NE(InvalidArgumentOf([&] {
+              (void)correlator.Match(mapper.map(), reversed, segmenter.Run(first).segments, prior);
+            }).find("increase"),
+            std::string::npos);
+  // The mapper goes on with the next good scan.
+  EXPECT_TRUE(mapper.Process(ScanAt(1)).match.usable());
+}
+
+TEST(ScanAtTheApiEdge, SegmentBeamsOutsideTheScanThrowInvalidArgument) {
+  IncrementalMapper mapper;
+  mapper.Process(ScanAt(0));
+  const Scan scan = ScanAt(1);
+  Segmenter segmenter;
+  const std::vector<Segment> segments = segmenter.Run(scan).segments;
+  ASSERT_GE(segments.size(), 2u);
+  const int n = static_cast<int>(scan.size());
+  for (const auto& [first, last] : std::vector<std::pair<int, int>>{{-1, 5}, {5, n}, {9, 8}}) {
+    std::vector<Segment> bad = segments;
+    bad[1].first_beam = first;
+    bad[1].last_beam = last;
+    const std::string what = InvalidArgumentOf([&] { mapper.Process(scan, bad); });
+    EXPECT_NE(what.find("segment 1 has beams " + std::to_string(first) + ".." +
+                        std::to_string(last)),
+              std::string::npos)
+        << what;
+    EXPECT_EQ(mapper.scans(), 1);
+  }
+  // The segments the mapper's own segmenter gives are taken, with the same step as Process(scan).
+  IncrementalMapper same;
+  same.Process(ScanAt(0));
+  const StepResult given = mapper.Process(scan, segments);
+  const StepResult own = same.Process(scan);
+  EXPECT_TRUE(SamePose(given.T_map_robot, own.T_map_robot)) << Describe(given) << " / " << Describe(own);
+  EXPECT_EQ(given.segments, own.segments);
+}
+
+}  // namespace
+}  // namespace navmap
