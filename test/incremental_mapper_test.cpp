@@ -314,7 +314,8 @@ TEST(ScanAtTheApiEdge, SegmentBeamsOutsideTheScanThrowInvalidArgument) {
   same.Process(ScanAt(0));
   const StepResult given = mapper.Process(scan, segments);
   const StepResult own = same.Process(scan);
-  EXPECT_TRUE(SamePose(given.T_map_robot, own.T_map_robot)) << Describe(given) << " / " << Describe(own);
+  EXPECT_TRUE(SamePose(given.T_map_robot, own.T_map_robot))
+      << Describe(given) << " / " << Describe(own);
   EXPECT_EQ(given.segments, own.segments);
 }
 

@@ -127,7 +127,9 @@ struct Scan {
              std::to_string(status.size()) + " statuses for " + std::to_string(n) +
              " ranges (one of each per beam)";
     }
-    if (!PoseWithinLimits(T_robot_sensor)) return "Scan: " + PoseProblem("T_robot_sensor", T_robot_sensor);
+    if (!PoseWithinLimits(T_robot_sensor)) {
+      return "Scan: " + PoseProblem("T_robot_sensor", T_robot_sensor);
+    }
     if (T_odom_robot && !PoseWithinLimits(*T_odom_robot)) {
       return "Scan: " + PoseProblem("T_odom_robot", *T_odom_robot);
     }
