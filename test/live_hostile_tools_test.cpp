@@ -207,8 +207,14 @@ TEST(LiveHostile, ScansOfOneKilometreKeepMemoryBoundedAndSigintPrompt) {
   // The scan being tracked at SIGINT is finished first (the mapper cannot be cut short): the
   // latency is one such scan's time, 25-125 ms with 1 km ranges on an idle machine, 500 ms on a
   // loaded one (a few ms at 80 m). Bounded here against a stall (before: no exit 20 s after
-  // SIGINT at DIST scale 1000).
-  EXPECT_LT(r.sigint_to_exit_ms, 2000.0) << r.out;
+  // SIGINT at DIST scale 1000). Under AddressSanitizer one such scan takes 10-15 times longer
+  // (1.5-2.3 s measured with an idle machine), so the bound there is wider.
+#if defined(__SANITIZE_ADDRESS__)
+  constexpr double kSigintToExitBoundMs = 8000.0;
+#else
+  constexpr double kSigintToExitBoundMs = 2000.0;
+#endif
+  EXPECT_LT(r.sigint_to_exit_ms, kSigintToExitBoundMs) << r.out;
   EXPECT_LT(r.max_rss_kb, 500 * 1024) << r.out;
   // Reading waits while scans are queued: at most one 4 KiB chunk's scans (2 here) are left.
   EXPECT_LE(Count(r.out, "completed scan(s) not tracked"), 3) << r.out;
