@@ -2,7 +2,6 @@
 /// @file
 /// The incremental polygonal navigation map (paper sections 6-7): the first segmented scan is the
 /// map; each corrected scan's segments are merged in. Map segments live in the map frame.
-/// [Interface agreed between the correlator and the map; the implementation may add to it.]
 ///
 /// What the map keeps (memory grows with the environment, not with the number of scans):
 /// - segments: one MapSegment per wall piece plus the accumulated point moments it is refitted
@@ -95,7 +94,7 @@ struct MapMemory {
 struct MapParams {
   static constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
-  // The fields of the agreed interface come first, in their order.
+  // The main gates of merging, polygons, the index and Classify; their refinements below.
   /// Merging (paper section 7): max angle between the oriented lines of a match [rad], in
   /// (0, pi/2); widened for uncertain lines, see merge_angle_sigmas.
   double merge_angle_rad = 3.0 * kDeg;
