@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <deque>
 #include <filesystem>
 #include <fstream>
@@ -21,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "mcap_fields.hpp"
 #include "mcap_storage.hpp"
 #include "message_source.hpp"
 #include "navmap/error.hpp"
@@ -436,7 +438,7 @@ class BagReader final : public LogReader {
       switch (frames_.Find(odom, base, p.stamp_ns, final, T)) {
         case FrameTree::Lookup::kWait: return false;
         case FrameTree::Lookup::kFound: p.scan.T_odom_robot = T; break;
-        case FrameTree::Lookup::kNone: ++without_odometry_; break;
+        case FrameTree::Lookup::kNone: break;  // no odometry for this scan
       }
     }
     Pose2 mount;
@@ -478,8 +480,13 @@ class BagReader final : public LogReader {
   std::int64_t latest_received_ns_ = std::numeric_limits<std::int64_t>::min();
   bool done_ = false;
   bool unstamped_noted_ = false, mount_noted_ = false, frames_noted_ = false;
-  long without_odometry_ = 0;
 };
+
+/// Whether `head` starts with the MCAP magic.
+bool StartsWithMcapMagic(std::string_view head) {
+  return head.size() >= sizeof(bag::mcap::kMagic) &&
+         std::memcmp(head.data(), bag::mcap::kMagic, sizeof(bag::mcap::kMagic)) == 0;
+}
 
 /// The kind of bag at `path`: a directory or a storage file of ROS 2, or a ROS 1 bag; none.
 std::optional<LogFormat> BagFormat(const std::string& path) {
@@ -489,8 +496,8 @@ std::optional<LogFormat> BagFormat(const std::string& path) {
   char head[16] = {};
   in.read(head, sizeof(head));
   const std::string_view h(head, static_cast<std::size_t>(in.gcount()));
-  if (h.substr(0, 13) == "#ROSBAG V2.0\n") return LogFormat::kRos1Bag;
-  if (h.substr(0, 8) == std::string_view("\x89MCAP0\r\n", 8)) return LogFormat::kRos2Bag;
+  if (h.substr(0, sizeof(bag::kRos1Magic) - 1) == bag::kRos1Magic) return LogFormat::kRos1Bag;
+  if (StartsWithMcapMagic(h)) return LogFormat::kRos2Bag;
   if (h.substr(0, 16) == std::string_view("SQLite format 3\0", 16)) return LogFormat::kRos2Bag;
   return std::nullopt;
 }
@@ -525,7 +532,7 @@ std::unique_ptr<LogReader> OpenRawRosBag(const std::string& path, const ReaderOp
 std::unique_ptr<LogReader> OpenRawRosBagBuffer(std::string_view data, const std::string& name,
                                                const ReaderOptions& options) {
   CheckBagOptions(options);
-  const bool mcap = data.substr(0, 8) == std::string_view("\x89MCAP0\r\n", 8);
+  const bool mcap = StartsWithMcapMagic(data);
   return std::make_unique<BagReader>(
       name, mcap ? LogFormat::kRos2Bag : LogFormat::kRos1Bag, options,
       [&](bag::BagErrors& errors) -> std::unique_ptr<MessageSource> {

@@ -23,6 +23,9 @@ namespace navmap::io::bag {
 /// 256 KiB of ranges plus as much of intensities.
 inline constexpr std::uint64_t kMaxChunkBytes = std::uint64_t{256} << 20;
 
+/// The first line of a ROS 1 bag (format 2.0).
+inline constexpr char kRos1Magic[] = "#ROSBAG V2.0\n";
+
 /// How a topic's messages are serialised.
 enum class Serialization {
   kRos1,  ///< ROS 1: little-endian, packed, strings and arrays with a uint32 length

@@ -10,7 +10,6 @@
 /// file is read in order, connections first in a pass of their own; after a damaged record the
 /// reader looks for the next chunk record.
 
-#include <cstdio>
 #include <algorithm>
 #include <cstring>
 #include <map>
@@ -19,6 +18,7 @@
 #include <string_view>
 #include <vector>
 
+#include "byte_input.hpp"
 #include "decompress.hpp"
 #include "message_source.hpp"
 #include "navmap/error.hpp"
@@ -26,8 +26,7 @@
 namespace navmap::io::bag {
 namespace {
 
-constexpr char kMagic[] = "#ROSBAG V2.0\n";
-constexpr std::size_t kMagicSize = sizeof(kMagic) - 1;
+constexpr std::size_t kMagicSize = sizeof(kRos1Magic) - 1;
 /// A record header: a few fields, but a connection's message definition can be tens of KiB.
 constexpr std::uint32_t kMaxHeaderBytes = 1u << 20;
 
@@ -116,29 +115,16 @@ std::string ParseRecordAt(const std::uint8_t* buf, std::size_t n, std::size_t& p
 
 class Ros1Bag final : public MessageSource {
  public:
-  /// Takes `file` (closed by the destructor, also when this throws).
-  Ros1Bag(std::FILE* file, const std::string& path, BagErrors& errors)
-      : path_(path), errors_(errors), file_(file) {
-    if (file_ == nullptr) throw ParseError(path, 0, "cannot open: " + std::string(std::strerror(errno)));
-    std::fseek(file_, 0, SEEK_END);
-    file_size_ = static_cast<std::uint64_t>(std::ftell(file_));
-    std::fseek(file_, 0, SEEK_SET);
+  Ros1Bag(std::unique_ptr<ByteInput> input, const std::string& path, BagErrors& errors)
+      : path_(path), errors_(errors), input_(std::move(input)), file_size_(input_->size()) {
     char magic[kMagicSize];
-    if (std::fread(magic, 1, kMagicSize, file_) != kMagicSize || std::memcmp(magic, kMagic, kMagicSize) != 0) {
-      std::fclose(file_);
-      file_ = nullptr;
+    if (!ReadAt(0, magic, kMagicSize) || std::memcmp(magic, kRos1Magic, kMagicSize) != 0) {
       throw ParseError(path, 0, "not a ROS 1 bag (no \"#ROSBAG V2.0\" line)");
     }
     pos_ = kMagicSize;
     ReadBagHeader();
     if (!ReadIndex()) FindConnections();
   }
-  ~Ros1Bag() override {
-    if (file_ != nullptr) std::fclose(file_);
-  }
-  Ros1Bag(const Ros1Bag&) = delete;
-  Ros1Bag& operator=(const Ros1Bag&) = delete;
-
   [[nodiscard]] const std::vector<Topic>& topics() const override { return topics_; }
   void Select(const std::vector<bool>& wanted) override { wanted_ = wanted; }
   [[nodiscard]] double progress() const override {
@@ -178,11 +164,7 @@ class Ros1Bag final : public MessageSource {
     return "chunk at " + Offset(chunk_offset_) + ", record at byte " + std::to_string(in_chunk);
   }
 
-  bool ReadAt(std::uint64_t at, void* out, std::size_t n) {
-    if (at > file_size_ || n > file_size_ - at) return false;
-    if (std::fseek(file_, static_cast<long>(at), SEEK_SET) != 0) return false;
-    return std::fread(out, 1, n, file_) == n;
-  }
+  bool ReadAt(std::uint64_t at, void* out, std::size_t n) { return input_->Read(at, out, n); }
 
   /// Reads the top-level record at `at` into header_ / data_ (data only if `with_data`).
   /// Returns "" or why it failed; `truncated` tells a file that ends inside it.
@@ -463,7 +445,7 @@ class Ros1Bag final : public MessageSource {
 
   std::string path_;
   BagErrors& errors_;
-  std::FILE* file_ = nullptr;
+  std::unique_ptr<ByteInput> input_;
   std::uint64_t file_size_ = 0;
   std::uint64_t pos_ = 0;  ///< the next top-level record (reading in order)
   std::uint64_t index_pos_ = 0;
@@ -484,16 +466,13 @@ class Ros1Bag final : public MessageSource {
 }  // namespace
 
 std::unique_ptr<MessageSource> OpenRos1Bag(const std::string& path, BagErrors& errors) {
-  return std::make_unique<Ros1Bag>(std::fopen(path.c_str(), "rb"), path, errors);
+  return std::make_unique<Ros1Bag>(std::make_unique<FileInput>(path), path, errors);
 }
 
 std::unique_ptr<MessageSource> OpenRos1BagBuffer(std::string_view data, const std::string& name,
                                                  BagErrors& errors) {
-  // fmemopen refuses a zero size; an empty buffer is then an empty file.
-  static char empty = 0;
-  void* bytes = data.empty() ? &empty : const_cast<char*>(data.data());
-  std::FILE* file = fmemopen(bytes, std::max<std::size_t>(data.size(), 1), "rb");
-  return std::make_unique<Ros1Bag>(file, name, errors);
+  const auto* bytes = reinterpret_cast<const std::uint8_t*>(data.data());
+  return std::make_unique<Ros1Bag>(std::make_unique<MemoryInput>(bytes, data.size()), name, errors);
 }
 
 }  // namespace navmap::io::bag
