@@ -65,6 +65,7 @@ add_library(navmap
   src/eval/relations.cpp
   src/eval/odometry_noise.cpp
   src/eval/reference_relations.cpp
+  src/matching/correlative_search.cpp
   src/matching/correlator.cpp
   src/matching/incremental_mapper.cpp
   src/map/nav_map.cpp

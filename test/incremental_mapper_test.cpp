@@ -150,6 +150,58 @@ TEST(IncrementalMapperStep, WeakOdometryMatchIsRetriedFromConstantVelocity) {
   for (const StepResult& s : run(never)) EXPECT_FALSE(s.retried) << Describe(s);
 }
 
+TEST(IncrementalMapperStep, AnUncertainPredictionIsSearchedAndTheSearchSeedsTheMatch) {
+  // No odometry, in the room with boxes: the robot drives 1 m per scan, 1 s apart (a keyframe
+  // log; the first step, with no velocity known yet, is searched over the largest step the
+  // motion model allows in 1 s), and scan 4 turns by 0.6 rad. The constant-velocity prediction of that scan is 0.6 rad off (3 m
+  // at 5 m), far outside the correlator's gates but within 3 sigma of the prediction; the
+  // correlative search over that window finds the pose.
+  const auto truth = [](int k) {
+    Pose2 T(2.0, 4.0, 0.0);
+    for (int i = 1; i <= k; ++i) T = T * Pose2(1.0, 0.0, i == 4 ? 0.6 : 0.0);
+    return T;
+  };
+  const auto run = [&truth](const MapperParams& params) {
+    static const sim::World world = sim::RoomWithBoxesWorld();
+    static const sim::Simulator simulator(sim::HokuyoUtm30lx());
+    IncrementalMapper mapper(params);
+    std::vector<StepResult> steps;
+    for (int k = 0; k < 7; ++k) {
+      Scan scan = simulator.Simulate(world, truth(k), 300 + static_cast<std::uint64_t>(k)).scan;
+      scan.stamp_s = k;  // 1 s apart
+      steps.push_back(mapper.Process(scan));
+    }
+    return steps;
+  };
+  const auto error_m = [&truth](const StepResult& s, int k) {
+    return truth(0).Inverse().operator*(truth(k)).Between(s.T_map_robot).translation().norm();
+  };
+  const std::vector<StepResult> searched = run(MapperParams{});
+  for (int k = 1; k < 7; ++k) {
+    const StepResult& s = searched[static_cast<std::size_t>(k)];
+    EXPECT_EQ(s.prediction, Prediction::kConstantVelocity) << "scan " << k;
+    EXPECT_TRUE(s.search.searched) << "scan " << k << ": " << Describe(s);
+    EXPECT_TRUE(s.match.usable()) << "scan " << k << ": " << Describe(s);
+    EXPECT_LT(error_m(s, k), 0.05) << "scan " << k << ": " << Describe(s);
+    EXPECT_GT(s.search.stats.lookups, 0u);
+    EXPECT_GE(s.t_search_ms, 0.0);
+    EXPECT_LE(s.t_search_ms, s.t_match_ms);
+  }
+  const StepResult& turn = searched[4];
+  EXPECT_TRUE(turn.search.kept) << Describe(turn);
+  EXPECT_GT(turn.search.score, MapperParams{}.search.min_score);
+  // The window is 3 sigma of constant velocity after 1 m steps (4 x (0.02 + 0.1 x 1) m, 4 x
+  // (0.01 + 0.05 x 1) rad).
+  EXPECT_NEAR(turn.search.window.linear_m, 1.44, 0.01);
+  EXPECT_NEAR(turn.search.window.angular_rad, 0.72, 0.01);
+  // Without the search the turn is lost: that scan's match fails or lands far from the truth.
+  MapperParams off;
+  off.search.enabled = false;
+  const std::vector<StepResult> blind = run(off);
+  EXPECT_FALSE(blind[4].search.searched);
+  EXPECT_TRUE(!blind[4].match.usable() || error_m(blind[4], 4) > 0.1) << Describe(blind[4]);
+}
+
 TEST(IncrementalMapperStep, UnusableMatchKeepsThePredictionAndInsertsNothing) {
   IncrementalMapper mapper;
   const StepResult first = mapper.Process(ScanAt(0));

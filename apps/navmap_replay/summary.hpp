@@ -25,6 +25,9 @@ struct ReplayStats {
   std::map<std::string, long> predictions;  ///< where the prediction came from
   long inserted = 0;
   std::vector<double> total_ms;  ///< segmentation + correlation + map update, per scan
+  std::vector<double> search_ms; ///< correlative search, per scan that searched
+  long search_kept = 0;          ///< scans whose kept match the search seeded
+  long search_exhausted = 0;     ///< searches stopped at their work bound
 
   void Add(const navmap::StepResult& s) {
     ++scans;
@@ -32,16 +35,38 @@ struct ReplayStats {
     if (s.prediction != navmap::Prediction::kFirstScan) ++statuses[navmap::ToString(s.match.status)];
     inserted += s.inserted ? 1 : 0;
     total_ms.push_back(s.t_segment_ms + s.t_match_ms + s.t_map_ms);
+    if (s.search.searched) {
+      search_ms.push_back(s.t_search_ms);
+      search_kept += s.search.kept ? 1 : 0;
+      search_exhausted += s.search.stats.exhausted ? 1 : 0;
+    }
   }
 
-  [[nodiscard]] double Percentile(double q) const {
-    if (total_ms.empty()) return 0.0;
-    std::vector<double> v = total_ms;
+  [[nodiscard]] double Percentile(double q) const { return Percentile(total_ms, q); }
+
+  [[nodiscard]] static double Percentile(std::vector<double> v, double q) {
+    if (v.empty()) return 0.0;
     const auto k = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5);
     std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
     return v[k];
   }
 };
+
+/// How often the correlative search ran, what it gave and what it cost.
+inline void PrintSearch(FILE* f, const ReplayStats& s) {
+  const auto searched = static_cast<long>(s.search_ms.size());
+  std::fprintf(f, "correlative search (uncertain predictions): %ld of %ld scans (%.1f %%)", searched,
+               s.scans, s.scans > 0 ? 100.0 * static_cast<double>(searched) / static_cast<double>(s.scans) : 0.0);
+  if (searched == 0) {
+    std::fprintf(f, "\n");
+    return;
+  }
+  std::fprintf(f, ", its match kept on %ld; time median %.3f ms, p95 %.3f ms, max %.3f ms", s.search_kept,
+               ReplayStats::Percentile(s.search_ms, 0.5), ReplayStats::Percentile(s.search_ms, 0.95),
+               ReplayStats::Percentile(s.search_ms, 1.0));
+  if (s.search_exhausted > 0) std::fprintf(f, "; %ld stopped at the work bound", s.search_exhausted);
+  std::fprintf(f, "\n");
+}
 
 inline void PrintSummary(FILE* f, const std::string& log, const ReplayStats& s,
                          const navmap::io::ReadDiagnostics& r,
@@ -54,6 +79,7 @@ inline void PrintSummary(FILE* f, const std::string& log, const ReplayStats& s,
   std::fprintf(f, "scans: %ld processed, %ld inserted into the map\n", s.scans, s.inserted);
   for (const auto& [k, n] : s.statuses) std::fprintf(f, "  match %s: %ld\n", k.c_str(), n);
   for (const auto& [k, n] : s.predictions) std::fprintf(f, "  prediction %s: %ld\n", k.c_str(), n);
+  PrintSearch(f, s);
   if (s.without_odometry > 0) {
     std::fprintf(f, "without odometry: %ld scans (predicted with constant velocity)\n",
                  s.without_odometry);

@@ -460,6 +460,12 @@ static RoundOutcome Rounds(const Problem& assoc, const CorrelatorParams& params,
 MatchResult Correlator::Match(const NavMap& map, const Scan& scan,
                               const std::vector<Segment>& segments, const PosePrior& prior,
                               bool use_prior) const {
+  return MatchFrom(map, scan, segments, prior, prior.T_map_sensor, use_prior);
+}
+
+MatchResult Correlator::MatchFrom(const NavMap& map, const Scan& scan,
+                                  const std::vector<Segment>& segments, const PosePrior& prior,
+                                  const Pose2& T_map_sensor_start, bool use_prior) const {
   MatchResult result;
   result.T_map_sensor = prior.T_map_sensor;
   result.covariance = prior.covariance;
@@ -467,7 +473,7 @@ MatchResult Correlator::Match(const NavMap& map, const Scan& scan,
     result.message = "the map is empty";
     return result;
   }
-  double pose[3] = {prior.T_map_sensor.x(), prior.T_map_sensor.y(), prior.T_map_sensor.theta()};
+  double pose[3] = {T_map_sensor_start.x(), T_map_sensor_start.y(), T_map_sensor_start.theta()};
   if (!PoseWithinLimits(pose)) {
     result.status = MatchStatus::kInvalidInput;
     result.message = "the initial pose is not finite or beyond limits::kMaxCoordinateM";

@@ -55,6 +55,38 @@ void CheckSegmentBeams(const std::vector<Segment>& segments, const Scan& scan) {
   }
 }
 
+/// RMS range of the scan's valid beams [m] (0 without one).
+double RmsRange(const Scan& scan) {
+  double sum2 = 0.0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < scan.size(); ++i) {
+    if (!scan.valid(i)) continue;
+    sum2 += scan.ranges_m[i] * scan.ranges_m[i];
+    ++n;
+  }
+  return n > 0 ? std::sqrt(sum2 / static_cast<double>(n)) : 0.0;
+}
+
+/// The search window: window_sigmas of the prediction in x, y (the larger) and theta, within
+/// the window bounds (the largest for a covariance that is not finite).
+SearchWindow WindowOf(const Eigen::Matrix3d& covariance, const CorrelativeSearchParams& p) {
+  const double s_xy = std::sqrt(std::max(covariance(0, 0), covariance(1, 1)));
+  const double s_theta = std::sqrt(covariance(2, 2));
+  if (!std::isfinite(s_xy) || !std::isfinite(s_theta)) return {p.max_window_m, p.max_window_rad};
+  return {std::clamp(p.window_sigmas * s_xy, p.min_window_m, p.max_window_m),
+          std::clamp(p.window_sigmas * s_theta, p.min_window_rad, p.max_window_rad)};
+}
+
+/// The valid beams' points, sensor frame.
+std::vector<Eigen::Vector2d> ValidPoints(const Scan& scan) {
+  std::vector<Eigen::Vector2d> points;
+  points.reserve(scan.size());
+  for (std::size_t i = 0; i < scan.size(); ++i) {
+    if (scan.valid(i)) points.push_back(scan.Point(i));
+  }
+  return points;
+}
+
 /// The map's invariant: segment ids are indices (nav_map.hpp).
 [[maybe_unused]] bool IdsAreIndices(const NavMap& map) {
   const std::vector<MapSegment>& segments = map.segments();
@@ -84,6 +116,7 @@ std::vector<Violation> MapperParams::Validate() const {
   add(correlator.Validate());
   add(map.Validate());
   add(motion.Validate());
+  add(search.Validate());
   add(params::ValidateFields(*this));
   return out;
 }
@@ -99,10 +132,21 @@ IncrementalMapper::IncrementalMapper(const MapperParams& params)
       correlator_(params.correlator),
       map_(params.map) {}
 
-IncrementalMapper::Predicted IncrementalMapper::ConstantVelocity() const {
+// The last motion again. Before any motion was seen (the scan after the first), nothing is
+// known of the velocity: the uncertainty is then the largest step the motion model allows in the
+// time since the last scan (max_jump plus max speed and turn rate times that time).
+IncrementalMapper::Predicted IncrementalMapper::ConstantVelocity(const Scan& scan) const {
   const MotionModelParams& m = params_.motion;
-  return {T_map_robot_ * velocity_,
-          RotateCovariance(T_map_robot_, m.IncrementCovariance(velocity_, m.constant_velocity_scale)),
+  if (scans_ >= 2) {
+    return {T_map_robot_ * velocity_,
+            RotateCovariance(T_map_robot_, m.IncrementCovariance(velocity_, m.constant_velocity_scale)),
+            Prediction::kConstantVelocity};
+  }
+  const double dt_s = scan.stamp_s - stamp_prev_s_;
+  const double t_s = std::isfinite(dt_s) && dt_s > 0.0 ? dt_s : 0.0;
+  const double s_xy = m.max_jump_m + m.max_speed_mps * t_s;
+  const double s_theta = m.max_jump_rad + m.max_turn_rate_radps * t_s;
+  return {T_map_robot_, Eigen::Vector3d(s_xy * s_xy, s_xy * s_xy, s_theta * s_theta).asDiagonal(),
           Prediction::kConstantVelocity};
 }
 
@@ -117,18 +161,69 @@ IncrementalMapper::Predicted IncrementalMapper::Predict(const Scan& scan) const 
       return {T_map_robot_ * u, RotateCovariance(T_map_robot_, m.IncrementCovariance(u)),
               timed ? Prediction::kOdometry : Prediction::kOdometryStep};
     }
-    Predicted p = ConstantVelocity();
+    Predicted p = ConstantVelocity(scan);
     p.kind = Prediction::kOdometryJump;
     return p;
   }
-  return ConstantVelocity();
+  return ConstantVelocity(scan);
+}
+
+PosePrior IncrementalMapper::SensorPrior(const Scan& scan, const Predicted& pred) const {
+  const Pose2& T_robot_sensor = scan.T_robot_sensor;
+  return {pred.T_map_robot * T_robot_sensor,
+          SensorCovariance(pred.T_map_robot, T_robot_sensor, pred.covariance)};
 }
 
 MatchResult IncrementalMapper::MatchFrom(const Scan& scan, const Predicted& pred) const {
-  const Pose2& T_robot_sensor = scan.T_robot_sensor;
-  const PosePrior prior{pred.T_map_robot * T_robot_sensor,
-                        SensorCovariance(pred.T_map_robot, T_robot_sensor, pred.covariance)};
-  return correlator_.Match(map_, scan, segmentation_.segments, prior, params_.use_prior);
+  return correlator_.Match(map_, scan, segmentation_.segments, SensorPrior(scan, pred),
+                           params_.use_prior);
+}
+
+// Whether the prediction needs the wide search: not from the odometry (constant velocity, a
+// jump), after an unusable match, with a match from it that is unusable or weak, or with an
+// uncertainty whose window_sigmas at the scan's RMS range exceed the first gate (a large step).
+bool IncrementalMapper::Uncertain(const Scan& scan, const Predicted& pred,
+                                  const MatchResult& match) const {
+  if (!FromOdometry(pred.kind) || !last_usable_ || !match.usable() ||
+      match.inlier_fraction() < params_.retry_below_fraction) {
+    return true;
+  }
+  const Eigen::Matrix3d cov = SensorPrior(scan, pred).covariance;
+  const double r = RmsRange(scan);
+  const double sigma_m = std::sqrt(std::max(cov(0, 0), cov(1, 1)) + cov(2, 2) * r * r);
+  return !(params_.search.window_sigmas * sigma_m <= params_.correlator.initial_gate_m);
+}
+
+// The correlative search around the predicted sensor pose, over the map's points within reach
+// of the scan; its best pose seeds a second match, kept when it is usable and has more inliers
+// than the match from the prediction (or that one is unusable).
+void IncrementalMapper::SearchAndMatch(const Scan& scan, const Predicted& pred,
+                                       StepResult& step) const {
+  const CorrelativeSearchParams& p = params_.search;
+  const PosePrior prior = SensorPrior(scan, pred);
+  StepSearch& search = step.search;
+  search.searched = true;
+  search.window = WindowOf(prior.covariance, p);
+  std::vector<ScoredPose> best;
+  {
+    const ScopedTimer timer(step.t_search_ms);
+    const std::vector<Eigen::Vector2d> points = SearchPoints(ValidPoints(scan), p);
+    const Eigen::AlignedBox2d region = SearchRegion(points, prior.T_map_sensor, search.window);
+    std::vector<Eigen::Vector2d> map_points;
+    if (!region.isEmpty()) {
+      map_.PointsNear(region.center(), 0.5 * region.diagonal().norm() + 3.0 * p.sigma_m, map_points);
+    }
+    const LikelihoodRaster raster(map_points, region, p.resolution_m, p.sigma_m,
+                                  p.max_cells_per_side, SearchLevels(search.window, p.resolution_m));
+    best = SearchPoses(raster, points, prior.T_map_sensor, search.window, p, 1, &search.stats);
+  }
+  if (best.empty()) return;
+  search.score = best.front().score;
+  MatchResult seeded = correlator_.MatchFrom(map_, scan, segmentation_.segments, prior,
+                                             best.front().T_map_sensor, params_.use_prior);
+  if (!seeded.usable() || (step.match.usable() && seeded.inliers <= step.match.inliers)) return;
+  step.match = std::move(seeded);
+  search.kept = true;
 }
 
 StepResult IncrementalMapper::Process(const Scan& scan) {
@@ -199,18 +294,22 @@ IncrementalMapper::Predicted IncrementalMapper::PredictPose(const Scan& scan, St
   return predicted;
 }
 
-// Match, with its retry: a weak match from the odometry (an odometry spike puts the start outside
-// the gates) is tried again from constant velocity, and the alternative kept when it is usable
-// and has more inliers. Returns the prediction the kept match started from.
+// Match, with its search and retry: an uncertain prediction is searched (SearchAndMatch); a
+// weak match from the odometry (an odometry spike puts the start outside the gates) is tried
+// again from constant velocity, and the alternative kept when it is usable and has more
+// inliers. Returns the prediction the kept match started from.
 IncrementalMapper::Predicted IncrementalMapper::Match(const Scan& scan, const Predicted& predicted,
                                                       StepResult& step) const {
   step.match = MatchFrom(scan, predicted);
+  if (params_.search.enabled && Uncertain(scan, predicted, step.match)) {
+    SearchAndMatch(scan, predicted, step);
+  }
   if (!FromOdometry(predicted.kind) ||
       !(step.match.inlier_fraction() < params_.retry_below_fraction)) {
     return predicted;
   }
   step.retried = true;
-  const Predicted cv = ConstantVelocity();
+  const Predicted cv = ConstantVelocity(scan);
   MatchResult alternative = MatchFrom(scan, cv);
   if (!(alternative.usable() && alternative.inliers > step.match.inliers)) return predicted;
   step.match = std::move(alternative);
@@ -241,6 +340,7 @@ void IncrementalMapper::Insert(const Scan& scan, StepResult& step) {
 void IncrementalMapper::Remember(const Scan& scan, StepResult& step) {
   if (scan.T_odom_robot) T_odom_robot_prev_ = scan.T_odom_robot;
   stamp_prev_s_ = scan.stamp_s;
+  last_usable_ = scans_ == 0 || step.match.usable();
   ++scans_;
   step.T_map_robot = T_map_robot_;
 }

@@ -155,6 +155,12 @@ class Correlator {
   [[nodiscard]] MatchResult Match(const NavMap& map, const Scan& scan,
                                   const std::vector<Segment>& segments, const PosePrior& prior,
                                   bool use_prior = true) const;
+  /// The same, with the solve started at `T_map_sensor_start` (a correlative search's best
+  /// pose, correlative_search.hpp) instead of at the prior's mean; the prior is unchanged, and
+  /// in a direction the scan does not observe the pose keeps the prior's mean.
+  [[nodiscard]] MatchResult MatchFrom(const NavMap& map, const Scan& scan,
+                                      const std::vector<Segment>& segments, const PosePrior& prior,
+                                      const Pose2& T_map_sensor_start, bool use_prior = true) const;
 
   [[nodiscard]] const CorrelatorParams& params() const { return params_; }
 

@@ -6,15 +6,24 @@
 /// is not, the pose follows dead reckoning and the scan is not inserted.
 ///
 /// One step (Process) runs these phases, each one named function:
-///   initialise (first scan only) | predict -> match (with its retry) -> accept;  then insert.
+///   initialise (first scan only) | predict -> match (with its search and retry) -> accept;
+///   then insert.
 /// StepResult times them: t_segment_ms (the scan's check and segmentation), t_match_ms
-/// (initialise or predict, match, accept), t_map_ms (insert).
+/// (initialise or predict, match, accept), t_map_ms (insert); t_search_ms is the part of
+/// t_match_ms spent in the correlative search.
+///
+/// When the prediction is uncertain (constant velocity, an odometry jump, a last match that
+/// was unusable, a match from the prediction that is unusable or weak, or a prediction whose
+/// window_sigmas displacement at the scan's RMS range exceeds the correlator's first gate: a
+/// large step), a correlative search (correlative_search.hpp) over a window of window_sigmas
+/// of the prediction seeds a second Ceres match; the one with more inliers is kept.
 
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "navmap/map/nav_map.hpp"
+#include "navmap/matching/correlative_search.hpp"
 #include "navmap/matching/correlator.hpp"
 #include "navmap/matching/motion_model.hpp"
 #include "navmap/segmentation/segmenter.hpp"
@@ -26,6 +35,7 @@ struct MapperParams {
   CorrelatorParams correlator; ///< segment-point by default
   MapParams map;
   MotionModelParams motion;
+  CorrelativeSearchParams search;  ///< the wide search of uncertain predictions
   bool use_odometry = true;    ///< false: ignore the log's odometry (constant velocity)
   bool use_prior = true;       ///< odometry as a prior factor, not only the initial guess
   /// A match from the odometry prediction with fewer inliers than this fraction of the scan
@@ -46,6 +56,7 @@ struct params::Table<MapperParams> {
       params::Nested("correlator", &M::correlator, "scan-to-map correlation"),
       params::Nested("map", &M::map, "the map"),
       params::Nested("motion", &M::motion, "dead-reckoning prediction"),
+      params::Nested("search", &M::search, "correlative search of uncertain predictions"),
       params::Flag("use_odometry", &M::use_odometry,
                    "false: ignore the log's odometry (constant velocity)"),
       params::Flag("use_prior", &M::use_prior,
@@ -63,12 +74,22 @@ struct params::Table<MapperParams> {
 enum class Prediction { kFirstScan, kOdometry, kOdometryStep, kConstantVelocity, kOdometryJump };
 const char* ToString(Prediction p);
 
+/// The correlative search of one step.
+struct StepSearch {
+  bool searched = false;  ///< the prediction was uncertain and the search ran
+  bool kept = false;      ///< the match it seeded was kept (more inliers, or the only usable one)
+  double score = 0.0;     ///< the best pose's score (0-1; 0 when none reached min_score)
+  SearchWindow window;    ///< the window searched around the predicted sensor pose
+  SearchStats stats;
+};
+
 struct StepResult {
   Pose2 T_map_robot;            ///< the estimate for this scan
   Prediction prediction = Prediction::kFirstScan;
   MatchResult match;            ///< status kEmptyMap for the first scan
   bool inserted = false;        ///< the scan's segments went into the map
   bool retried = false;         ///< a weak odometry match was tried again from constant velocity
+  StepSearch search;            ///< the correlative search, when the prediction was uncertain
   int segments = 0;             ///< segments of the scan
   /// Beams and poses of the scan beyond navmap/limits.hpp that were set aside (Scan::Sanitize):
   /// invalid beams, dropped odometry. The readers never return such scans; a caller may.
@@ -76,6 +97,7 @@ struct StepResult {
   double t_segment_ms = 0.0;     ///< checking and segmenting the scan [ms] (0 for given segments)
   double t_match_ms = 0.0;       ///< initialise, or predict, match (and retry) and accept [ms]
   double t_map_ms = 0.0;         ///< inserting into the map [ms]
+  double t_search_ms = 0.0;      ///< of t_match_ms, the correlative search [ms]
 };
 
 class IncrementalMapper {
@@ -120,8 +142,11 @@ class IncrementalMapper {
   void Remember(const Scan& scan, StepResult& step);
 
   Predicted Predict(const Scan& scan) const;
-  Predicted ConstantVelocity() const;
+  Predicted ConstantVelocity(const Scan& scan) const;
   MatchResult MatchFrom(const Scan& scan, const Predicted& pred) const;
+  PosePrior SensorPrior(const Scan& scan, const Predicted& pred) const;
+  bool Uncertain(const Scan& scan, const Predicted& pred, const MatchResult& match) const;
+  void SearchAndMatch(const Scan& scan, const Predicted& pred, StepResult& step) const;
 
   MapperParams params_;
   Segmenter segmenter_;
@@ -135,6 +160,7 @@ class IncrementalMapper {
   std::optional<Pose2> T_odom_robot_prev_; ///< odometry of the last scan
   double stamp_prev_s_ = 0.0;              ///< stamp of the last scan
   RecentSteps recent_steps_;               ///< odometry steps, for logs without usable time
+  bool last_usable_ = true;                ///< the last scan's match was usable
 };
 
 }  // namespace navmap
