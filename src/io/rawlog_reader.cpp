@@ -27,6 +27,7 @@
 #include "child_process.hpp"
 #include "navmap/error.hpp"
 #include "navmap/io/log_reader.hpp"
+#include "open_input.hpp"
 #include "rawlog_framing.hpp"
 
 namespace navmap::io {
@@ -97,13 +98,7 @@ class RawlogReader final : public LogReader {
 
 RawlogReader::RawlogReader(const std::string& path, const ReaderOptions& options)
     : path_(path), options_(options), chunk_(kChunkBytes) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw ParseError(path, 0, "is a directory");
-  std::FILE* probe = std::fopen(path.c_str(), "rb");
-  if (probe == nullptr) {
-    throw ParseError(path, 0, std::string("cannot open: ") + std::strerror(errno));
-  }
-  std::fclose(probe);
+  detail::OpenInput(path);  // a directory or an unreadable file is refused here, with the reason
   program_ = detail::FindRawlogReaderProgram();
   Start(false);
   ReadEntry();  // the first entry now: a file that is no rawlog is refused when it is opened

@@ -7,8 +7,10 @@
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
+#include <utility>
 
 #include "navmap/error.hpp"
+#include "open_input.hpp"
 
 namespace navmap::io::detail {
 namespace {
@@ -18,13 +20,9 @@ constexpr unsigned char kGzipMagic[2] = {0x1f, 0x8b};
 /// inflateInit2's window bits for a gzip stream (15-bit window, +16: gzip wrapper only).
 constexpr int kGzipWindowBits = 15 + 16;
 
-struct FileCloser {
-  void operator()(std::FILE* f) const { std::fclose(f); }
-};
-
 class FileInput final : public RawInput {
  public:
-  FileInput(std::FILE* file, double size) : file_(file), size_(size) {}
+  FileInput(FilePtr file, double size) : file_(std::move(file)), size_(size) {}
   std::size_t Read(unsigned char* out, std::size_t size) override {
     if (!file_) return 0;
     errno = 0;
@@ -40,7 +38,7 @@ class FileInput final : public RawInput {
   [[nodiscard]] double size() const override { return size_; }
 
  private:
-  std::unique_ptr<std::FILE, FileCloser> file_;
+  FilePtr file_;
   double size_ = 0.0, consumed_ = 0.0;
 };
 
@@ -64,16 +62,10 @@ class BufferInput final : public RawInput {
 }  // namespace
 
 std::unique_ptr<RawInput> OpenRawFile(const std::string& path) {
+  FilePtr file = OpenInput(path);
   std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw ParseError(path, 0, "is a directory");
-  errno = 0;
-  std::FILE* file = std::fopen(path.c_str(), "rb");
-  if (file == nullptr) {
-    throw ParseError(path, 0, std::string("cannot open: ") +
-                                  (errno != 0 ? std::strerror(errno) : "out of memory"));
-  }
   const auto size = std::filesystem::file_size(path, ec);
-  return std::make_unique<FileInput>(file, ec ? 0.0 : static_cast<double>(size));
+  return std::make_unique<FileInput>(std::move(file), ec ? 0.0 : static_cast<double>(size));
 }
 
 std::unique_ptr<RawInput> MemoryInput(std::string_view data) {

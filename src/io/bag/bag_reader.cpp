@@ -13,7 +13,6 @@
 #include <cstring>
 #include <deque>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <map>
 #include <optional>
@@ -22,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "../open_input.hpp"
 #include "mcap_fields.hpp"
 #include "mcap_storage.hpp"
 #include "message_source.hpp"
@@ -492,10 +492,8 @@ bool StartsWithMcapMagic(std::string_view head) {
 std::optional<LogFormat> BagFormat(const std::string& path) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) return LogFormat::kRos2Bag;
-  std::ifstream in(path, std::ios::binary);
-  char head[16] = {};
-  in.read(head, sizeof(head));
-  const std::string_view h(head, static_cast<std::size_t>(in.gcount()));
+  const std::string head = detail::ReadPrefix(path, 16).value_or("");
+  const std::string_view h(head);
   if (h.substr(0, sizeof(bag::kRos1Magic) - 1) == bag::kRos1Magic) return LogFormat::kRos1Bag;
   if (StartsWithMcapMagic(h)) return LogFormat::kRos2Bag;
   if (h.substr(0, 16) == std::string_view("SQLite format 3\0", 16)) return LogFormat::kRos2Bag;

@@ -13,13 +13,13 @@
 #include <algorithm>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <memory>
 #include <string>
 #include <tuple>
 #include <vector>
 
+#include "../open_input.hpp"
 #include "decompress.hpp"
 #include "mcap_fields.hpp"
 #include "message_source.hpp"
@@ -40,13 +40,11 @@ bool EndsWith(const std::string& s, const std::string& tail) {
 Storage StorageOfFile(const std::string& path) {
   if (EndsWith(path, ".db3")) return Storage::kSqlite;
   if (EndsWith(path, ".mcap")) return Storage::kMcap;
-  char head[16] = {};
-  std::ifstream in(path, std::ios::binary);
-  in.read(head, sizeof head);
-  if (in.gcount() == sizeof head && std::memcmp(head, "SQLite format 3", 16) == 0) {
+  const std::string head = detail::ReadPrefix(path, 16).value_or("");
+  if (head.size() == 16 && std::memcmp(head.data(), "SQLite format 3", 16) == 0) {
     return Storage::kSqlite;
   }
-  if (in.gcount() >= 8 && std::memcmp(head, mcap::kMagic, 8) == 0) return Storage::kMcap;
+  if (head.size() >= 8 && std::memcmp(head.data(), mcap::kMagic, 8) == 0) return Storage::kMcap;
   return Storage::kUnknown;
 }
 

@@ -5,12 +5,14 @@
 
 #include "ros2_metadata.hpp"
 
+#include "../open_input.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cctype>
-#include <fstream>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 namespace navmap::io::bag {
@@ -91,12 +93,9 @@ std::string Parse(const std::string& text, Ros2Metadata& m) {
 }  // namespace
 
 std::string ReadRos2Metadata(const std::string& path, Ros2Metadata& metadata) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return path + ": cannot open";
-  std::string text(kMaxMetadataBytes + 1, '\0');
-  in.read(text.data(), static_cast<std::streamsize>(text.size()));
-  text.resize(static_cast<std::size_t>(in.gcount()));
-  return ParseRos2Metadata(path, text, metadata);
+  const std::optional<std::string> text = detail::ReadPrefix(path, kMaxMetadataBytes + 1);
+  if (!text) return path + ": cannot open";
+  return ParseRos2Metadata(path, *text, metadata);
 }
 
 std::string ParseRos2Metadata(const std::string& path, const std::string& text,
