@@ -1,24 +1,15 @@
-add_executable(navmap_segment navmap_segment/main.cpp)
-target_link_libraries(navmap_segment PRIVATE navmap::navmap navmap_warnings)
-target_include_directories(navmap_segment PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-install(TARGETS navmap_segment RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# navmap_add_tool(NAME LIBRARY): the tool NAME from NAME/main.cpp, linked with LIBRARY
+# (navmap::navmap, or navmap::asio for the live tools) and the warnings, with apps/ on its include
+# path (common/), installed in bin/.
+function(navmap_add_tool name library)
+  add_executable(${name} ${name}/main.cpp)
+  target_link_libraries(${name} PRIVATE ${library} navmap_warnings)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endfunction()
 
-add_executable(navmap_replay navmap_replay/main.cpp)
-target_link_libraries(navmap_replay PRIVATE navmap::navmap navmap_warnings)
-target_include_directories(navmap_replay PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-install(TARGETS navmap_replay RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-
-add_executable(navmap_eval navmap_eval/main.cpp)
-target_link_libraries(navmap_eval PRIVATE navmap::navmap navmap_warnings)
-target_include_directories(navmap_eval PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-install(TARGETS navmap_eval RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-
-add_executable(navmap_scanner_emulator navmap_scanner_emulator/main.cpp)
-target_link_libraries(navmap_scanner_emulator PRIVATE navmap::asio navmap_warnings)
-target_include_directories(navmap_scanner_emulator PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-install(TARGETS navmap_scanner_emulator RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-
-add_executable(navmap_live navmap_live/main.cpp)
-target_link_libraries(navmap_live PRIVATE navmap::asio navmap_warnings)
-target_include_directories(navmap_live PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-install(TARGETS navmap_live RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+navmap_add_tool(navmap_segment navmap::navmap)
+navmap_add_tool(navmap_replay navmap::navmap)
+navmap_add_tool(navmap_eval navmap::navmap)
+navmap_add_tool(navmap_scanner_emulator navmap::asio)
+navmap_add_tool(navmap_live navmap::asio)

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "common/cli.hpp"
+#include "common/tool_main.hpp"
 #include "navmap/error.hpp"
 #include "navmap/eval/odometry_noise.hpp"
 #include "navmap/eval/reference_relations.hpp"
@@ -228,6 +229,6 @@ int Run(const Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Options o = ParseArgs(argc, argv);
-  return navmap_apps::RunReportingErrors("corrupt_log", [&] { return Run(o); });
+  return navmap_apps::Main("corrupt_log", argc, argv,
+                           [](int n, char** args) { return Run(ParseArgs(n, args)); });
 }

@@ -2,19 +2,45 @@
 // Command-line parsing shared by the tools: walks argv, takes flag values, and turns every
 // mistake into `tool: error: <what>`, the usage text on stderr and exit code 2.
 
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <exception>
 #include <string>
 
-#include "navmap/error.hpp"
+#include "common/exit_codes.hpp"
 #include "navmap/matching/correlator.hpp"
 #include "navmap/segmentation/segmenter.hpp"
 
 namespace navmap_apps {
 
-constexpr int kExitUsage = 2;
+/// The flags several tools share, each declared once; a tool takes the ones it has (Flag).
+struct CommonFlags {
+  std::string config;      ///< --config FILE: key = value parameters
+  std::string map_json;    ///< --map FILE: the map as JSON
+  std::string svg;         ///< --svg FILE: a picture
+  std::string trajectory;  ///< --trajectory FILE: TUM poses
+  bool strict = false;     ///< --strict: stop at the first corrupt record
+  bool print_config = false;  ///< --print-config: print the effective parameters and exit
+  int progress = -1;  ///< --progress 1, --no-progress 0; -1: when stderr is a terminal
+
+  /// --progress when neither flag was given: whether stderr is a terminal.
+  void ResolveProgress() {
+    if (progress < 0) progress = isatty(STDERR_FILENO) ? 1 : 0;
+  }
+};
+
+/// The shared flags, to combine with |.
+enum Flag : unsigned {
+  kStrictFlag = 1u << 0,
+  kProgressFlag = 1u << 1,  ///< --progress and --no-progress
+  kConfigFlag = 1u << 2,
+  kPrintConfigFlag = 1u << 3,
+  kMapFlag = 1u << 4,
+  kSvgFlag = 1u << 5,
+  kTrajectoryFlag = 1u << 6,
+};
 
 class ArgParser {
  public:
@@ -67,6 +93,29 @@ class ArgParser {
     if (!m) Fail(flag + ": unknown matcher '" + name + "'");
     return *m;
   }
+  /// Takes the current argument if it is one of the shared flags in `which` (Flag bits);
+  /// false if it is not one.
+  bool Common(CommonFlags& f, unsigned which) {
+    const auto has = [which](Flag flag) { return (which & flag) != 0; };
+    std::string* value = has(kConfigFlag) && arg_ == "--config"           ? &f.config
+                         : has(kMapFlag) && arg_ == "--map"                ? &f.map_json
+                         : has(kSvgFlag) && arg_ == "--svg"                ? &f.svg
+                         : has(kTrajectoryFlag) && arg_ == "--trajectory" ? &f.trajectory
+                                                                           : nullptr;
+    if (value != nullptr) {
+      *value = Value();
+    } else if (has(kStrictFlag) && arg_ == "--strict") {
+      f.strict = true;
+    } else if (has(kPrintConfigFlag) && arg_ == "--print-config") {
+      f.print_config = true;
+    } else if (has(kProgressFlag) && (arg_ == "--progress" || arg_ == "--no-progress")) {
+      f.progress = arg_ == "--progress" ? 1 : 0;
+    } else {
+      return false;
+    }
+    return true;
+  }
+
   /// The current argument, which no flag claimed, as the tool's one LOG: an unknown flag, or a
   /// second LOG, is an error.
   void TakeLog(std::string& log) const {
@@ -89,22 +138,5 @@ class ArgParser {
   int i_ = 0;
   std::string arg_;
 };
-
-/// Runs a tool's body and returns its exit code; an exception ends it as
-/// `tool: error: <what>` on stderr, with exit code 3 for bad input (navmap::ParseError) and 1
-/// for anything else.
-template <typename Body>
-int RunReportingErrors(const char* tool, Body&& body) {
-  constexpr int kExitRuntime = 1, kExitInput = 3;
-  try {
-    return body();
-  } catch (const navmap::ParseError& e) {
-    std::fprintf(stderr, "%s: error: %s\n", tool, e.what());
-    return kExitInput;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s: error: %s\n", tool, e.what());
-    return kExitRuntime;
-  }
-}
 
 }  // namespace navmap_apps

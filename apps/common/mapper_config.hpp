@@ -9,8 +9,10 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "common/sensor_flags.hpp"
+#include "common/tool_main.hpp"
 #include "navmap/error.hpp"
 #include "navmap/io/log_reader.hpp"
 #include "navmap/params/config.hpp"
@@ -104,9 +106,10 @@ inline void AddMapperAliases(ConfigKeys& keys) {
 }
 
 /// Loads `config` (when given) into the structs behind `keys`, then checks `validate()`'s
-/// violations; prints `tool: error: <file>:<line>: <what>` and returns false on any error.
+/// violations; prints the retired keys' warnings as `tool: warning: <what>` and throws
+/// UsageError (`<file>:<line>: <what>`) on any error.
 template <typename Validate>
-bool LoadConfig(const char* tool, ConfigKeys& keys, const std::string& config,
+void LoadConfig(const char* tool, ConfigKeys& keys, const std::string& config,
                 Validate&& validate) {
   try {
     if (!config.empty()) keys.Load(config);
@@ -115,16 +118,36 @@ bool LoadConfig(const char* tool, ConfigKeys& keys, const std::string& config,
     }
     keys.ThrowIfInvalid(validate());
   } catch (const navmap::Error& e) {
-    std::fprintf(stderr, "%s: error: %s\n", tool, e.what());
-    return false;
+    throw UsageError(e.what());
   }
-  return true;
 }
 
 /// `--print-config`: a comment naming the tool, then every key.
 inline void PrintConfig(FILE* f, const char* tool, const ConfigKeys& keys) {
   std::fprintf(f, "# %s --print-config: every key with its effective value\n%s", tool,
                keys.Print().c_str());
+}
+
+/// The violations of the parameter structs, all of them.
+template <typename... Params>
+std::vector<navmap::Violation> Violations(const Params&... params) {
+  std::vector<navmap::Violation> all;
+  for (const std::vector<navmap::Violation>& v : {params.Validate()...}) {
+    all.insert(all.end(), v.begin(), v.end());
+  }
+  return all;
+}
+
+/// `--config` and `--print-config` of a tool whose parameters are `params`: loads the file into
+/// them and checks them (LoadConfig); under --print-config prints every key and returns false,
+/// else returns true (the tool runs).
+template <typename... Params>
+bool Configure(const char* tool, ConfigKeys& keys, const CommonFlags& flags,
+               const Params&... params) {
+  LoadConfig(tool, keys, flags.config, [&] { return Violations(params...); });
+  if (!flags.print_config) return true;
+  PrintConfig(stdout, tool, keys);
+  return false;
 }
 
 }  // namespace navmap_apps

@@ -4,25 +4,26 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <exception>
 #include <fstream>
 #include <string>
 #include <vector>
 
 #include "common/cli.hpp"
+#include "common/tool_main.hpp"
 #include "navmap/error.hpp"
 #include "navmap/eval/relations.hpp"
 #include "navmap/eval/trajectory.hpp"
 
 namespace {
 
-constexpr int kExitOk = 0, kExitRuntime = 1, kExitUsage = 2, kExitInput = 3, kExitNoMatch = 4;
+using navmap_apps::kExitNoMatch;
+using navmap_apps::kExitOk;
+
 /// Skipped relations listed one by one before the rest are only counted.
 constexpr std::size_t kMaxListedSkips = 10;
 
-struct Options {
+struct Options : navmap_apps::CommonFlags {
   std::string trajectory, relations, json;
-  bool strict = false;
   navmap::eval::RelationsParams params;
 };
 
@@ -36,7 +37,7 @@ void Usage(FILE* f) {
                "             (default 0.01)\n"
                "  --strict   stop at the first bad line (exit 3) instead of skipping and\n"
                "             counting it\n"
-               "Exit codes: 0 ok, 1 runtime error, 2 usage, 3 bad input, 4 no relation matched.\n");
+               "Exit codes: 0 ok, 1 runtime error, 2 usage, 3 bad input, 5 no relation matched.\n");
 }
 
 Options ParseArgs(int argc, char** argv) {
@@ -49,8 +50,7 @@ Options ParseArgs(int argc, char** argv) {
       o.json = args.Value();
     } else if (a == "--max-dt") {
       o.params.max_dt_s = args.Number();
-    } else if (a == "--strict") {
-      o.strict = true;
+    } else if (args.Common(o, navmap_apps::kStrictFlag)) {
     } else if (a.size() > 1 && a[0] == '-') {
       args.Fail("unknown option " + a);
     } else {
@@ -135,7 +135,7 @@ void ThrowIfNothingRead(std::size_t read, const navmap::eval::SkippedLines& skip
   if (read == 0 && !skipped.first.empty()) throw skipped.first.front();
 }
 
-int Run(const Options& o) {
+int Evaluate(const Options& o) {
   navmap::eval::SkippedLines bad_poses, bad_relations;
   auto* const poses_skip = o.strict ? nullptr : &bad_poses;
   auto* const relations_skip = o.strict ? nullptr : &bad_relations;
@@ -170,17 +170,8 @@ int Run(const Options& o) {
   return kExitOk;
 }
 
+int Run(int argc, char** argv) { return Evaluate(ParseArgs(argc, argv)); }
+
 }  // namespace
 
-int main(int argc, char** argv) {
-  const Options o = ParseArgs(argc, argv);
-  try {
-    return Run(o);
-  } catch (const navmap::ParseError& e) {
-    std::fprintf(stderr, "navmap_eval: error: %s\n", e.what());
-    return kExitInput;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "navmap_eval: error: %s\n", e.what());
-    return kExitRuntime;
-  }
-}
+int main(int argc, char** argv) { return navmap_apps::Main("navmap_eval", argc, argv, Run); }

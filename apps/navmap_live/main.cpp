@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "common/clock.hpp"
+#include "common/tool_main.hpp"
 #include "navmap/eval/trajectory.hpp"
 #include "navmap/live/clock_sync.hpp"
 #include "navmap/live/cola.hpp"
@@ -75,35 +76,9 @@ class Session {
     sp.initial_backoff_s = std::min(sp.initial_backoff_s, opt.max_backoff_s);
     sp.stop_on_eof = opt.exit_on_eof;
     if (IsSerial(opt)) {
-      live::Lms2xxParserParams pp;
-      pp.sensor = opt.sensor;
-      pp.T_robot_sensor = opt.T_robot_sensor;
-      pp.angle_step_rad = opt.angle_step_deg * 3.14159265358979323846 / 180.0;
-      pp.range_bits = opt.range_bits;
-      parser_ = std::make_unique<live::Lms2xxParser>(pp, Callbacks());
-      sp.start_command = live::Lms2xxRequestContinuous();
-      // The scanner starts at --scanner-baud (9600 after power-up): ask it for the port's.
-      sp.open_baud = opt.scanner_baud;
-      if (opt.scanner_baud != opt.scanner.baud) {
-        sp.switch_command = live::Lms2xxRequestBaud(opt.scanner.baud);
-        sp.switch_answer = live::Lms2xxIsModeChangeAnswer;
-      }
+      MakeLms2xxParser(sp);
     } else {
-      live::ColaParserParams pp;
-      pp.protocol = opt.protocol;
-      pp.sensor = opt.sensor;
-      pp.T_robot_sensor = opt.T_robot_sensor;
-      pp.device = opt.device;
-      pp.device_limits = opt.device_limits;
-      pp.layers = opt.layers;
-      parser_ = std::make_unique<live::ColaParser>(pp, Callbacks());
-      const bool binary = opt.protocol == live::ColaProtocol::kColaB;
-      // The device's name first (its answer comes before the scans), then the stream.
-      sp.start_command = live::FrameTelegram(opt.protocol, live::kDeviceIdentRequest);
-      const std::vector<std::uint8_t> stream =
-          live::FrameTelegram(opt.protocol, binary ? std::string("sEN LMDscandata \x01")
-                                                   : std::string("sEN LMDscandata 1"));
-      sp.start_command.insert(sp.start_command.end(), stream.begin(), stream.end());
+      MakeColaParser(sp);
     }
     live::StreamSink sink;
     sink.on_bytes = [this](const std::uint8_t* d, std::size_t n) {
@@ -118,22 +93,7 @@ class Session {
     };
     sink.on_end = [this] { Stop(); };
     scanner_ = std::make_unique<live::StreamClient>(io, sp, std::move(sink));
-    if (opt.odometry) {
-      live::StreamClientParams op;
-      op.endpoint = *opt.odometry;
-      op.max_backoff_s = opt.max_backoff_s;
-      op.initial_backoff_s = std::min(op.initial_backoff_s, opt.max_backoff_s);
-      live::StreamSink osink;
-      osink.on_bytes = [this](const std::uint8_t* d, std::size_t n) {
-        for (const live::OdometrySample& s : odometry_reader_.Feed(d, n)) {
-          tracker_.PushOdometry(s.stamp_s, s.T_odom_robot);
-          last_odometry_arrival_s_ = SteadySeconds();
-        }
-        CheckStrict();
-      };
-      osink.on_reset = [this] { odometry_reader_.Reset(); };
-      odometry_ = std::make_unique<live::StreamClient>(io, op, std::move(osink));
-    }
+    if (opt.odometry) ConnectOdometry(io);
   }
 
   void Start() {
@@ -171,12 +131,66 @@ class Session {
     PrintSummary();
     if (!strict_error_.empty()) {
       std::fprintf(stderr, "navmap_live: error: --strict: %s\n", strict_error_.c_str());
-      return kExitStrict;
+      return navmap_apps::kExitStrict;
     }
-    return kExitOk;
+    return navmap_apps::kExitOk;
   }
 
  private:
+  // The serial scanner's parser, and its start: continuous output, after the speed switch.
+  void MakeLms2xxParser(live::StreamClientParams& sp) {
+    live::Lms2xxParserParams pp;
+    pp.sensor = opt_.sensor;
+    pp.T_robot_sensor = opt_.T_robot_sensor;
+    pp.angle_step_rad = opt_.angle_step_deg * 3.14159265358979323846 / 180.0;
+    pp.range_bits = opt_.range_bits;
+    parser_ = std::make_unique<live::Lms2xxParser>(pp, Callbacks());
+    sp.start_command = live::Lms2xxRequestContinuous();
+    // The scanner starts at --scanner-baud (9600 after power-up): ask it for the port's.
+    sp.open_baud = opt_.scanner_baud;
+    if (opt_.scanner_baud != opt_.scanner.baud) {
+      sp.switch_command = live::Lms2xxRequestBaud(opt_.scanner.baud);
+      sp.switch_answer = live::Lms2xxIsModeChangeAnswer;
+    }
+  }
+
+  // The TCP scanner's parser, and its start: the device's name, then the stream.
+  void MakeColaParser(live::StreamClientParams& sp) {
+    live::ColaParserParams pp;
+    pp.protocol = opt_.protocol;
+    pp.sensor = opt_.sensor;
+    pp.T_robot_sensor = opt_.T_robot_sensor;
+    pp.device = opt_.device;
+    pp.device_limits = opt_.device_limits;
+    pp.layers = opt_.layers;
+    parser_ = std::make_unique<live::ColaParser>(pp, Callbacks());
+    const bool binary = opt_.protocol == live::ColaProtocol::kColaB;
+    // The device's name first (its answer comes before the scans), then the stream.
+    sp.start_command = live::FrameTelegram(opt_.protocol, live::kDeviceIdentRequest);
+    const std::vector<std::uint8_t> stream =
+        live::FrameTelegram(opt_.protocol, binary ? std::string("sEN LMDscandata \x01")
+                                                  : std::string("sEN LMDscandata 1"));
+    sp.start_command.insert(sp.start_command.end(), stream.begin(), stream.end());
+  }
+
+  // The client of the --odometry stream, feeding the tracker.
+  void ConnectOdometry(asio::io_context& io) {
+    live::StreamClientParams op;
+    op.endpoint = *opt_.odometry;
+    op.max_backoff_s = opt_.max_backoff_s;
+    op.initial_backoff_s = std::min(op.initial_backoff_s, opt_.max_backoff_s);
+    live::StreamSink osink;
+    osink.on_bytes = [this](const std::uint8_t* d, std::size_t n) {
+      for (const live::OdometrySample& s : odometry_reader_.Feed(d, n)) {
+        tracker_.PushOdometry(s.stamp_s, s.T_odom_robot);
+        last_odometry_arrival_s_ = SteadySeconds();
+      }
+      CheckStrict();
+    };
+    osink.on_reset = [this] { odometry_reader_.Reset(); };
+    odometry_ = std::make_unique<live::StreamClient>(io, op, std::move(osink));
+  }
+
   static live::LiveTrackerParams TrackerParams(const Options& opt) {
     live::LiveTrackerParams p = opt.tracker;
     p.expect_odometry = opt.odometry.has_value();
@@ -387,6 +401,17 @@ class Session {
   }
 
   void PrintSummary() const {
+    PrintScannerSummary();
+    PrintOdometryAndClock();
+    std::printf("  prediction: %s\n", tracker_.prediction_source());
+    PrintSkipped();
+    for (const std::string* f : {&opt_.trajectory, &opt_.map_json, &opt_.svg}) {
+      if (!f->empty()) std::printf("wrote %s\n", f->c_str());
+    }
+  }
+
+  // The scans and the map, the scanner's bytes and connections, its status and device.
+  void PrintScannerSummary() const {
     const live::StreamDiagnostics& d = parser_->diagnostics();
     const live::LiveTrackerStats& t = tracker_.stats();
     const live::StreamClientStats& c = scanner_->stats();
@@ -412,6 +437,11 @@ class Session {
       std::printf("  line speed: %u -> %u baud, %ld switches, %ld unanswered (already at speed?)\n",
                   opt_.scanner_baud, opt_.scanner.baud, c.speed_switches, c.switches_unanswered);
     }
+  }
+
+  // The odometry stream and the scanner's clock.
+  void PrintOdometryAndClock() const {
+    const live::LiveTrackerStats& t = tracker_.stats();
     if (opt_.odometry) {
       const auto& r = odometry_reader_.stats();
       std::printf(
@@ -427,7 +457,13 @@ class Session {
                   clock_.offset_s() + UnixSeconds() - SteadySeconds(), clock_.resets());
     }
     if (!clock_warning_.empty()) std::printf("  warning: %s\n", clock_warning_.c_str());
-    std::printf("  prediction: %s\n", tracker_.prediction_source());
+  }
+
+  // Everything the parser skipped, and the last errors.
+  void PrintSkipped() const {
+    const live::StreamDiagnostics& d = parser_->diagnostics();
+    const live::LiveTrackerStats& t = tracker_.stats();
+    const live::StreamClientStats& c = scanner_->stats();
     std::printf(
         "  skipped: %ld garbage bytes, %ld bad checksums, %ld truncated, %ld malformed, %ld "
         "oversized, %ld scans aborted, %ld scans out of order\n",
@@ -452,9 +488,6 @@ class Session {
       std::printf("  last failed connect: %s\n", c.last_failure.c_str());
     }
     if (!c.last_error.empty()) std::printf("  last connection error: %s\n", c.last_error.c_str());
-    for (const std::string* f : {&opt_.trajectory, &opt_.map_json, &opt_.svg}) {
-      if (!f->empty()) std::printf("wrote %s\n", f->c_str());
-    }
   }
 
   // The device, the beams its limits made no points, and the layers.
@@ -536,7 +569,7 @@ class Session {
   Clock::time_point start_, last_status_;
 };
 
-int Run(const Options& opt) {
+int Track(const Options& opt) {
   asio::io_context io;
   // Not destroyed: the process ends right after, and freeing a large map's hash grids cell by
   // cell took 100 ms of the time from Ctrl-C to the exit (1 km ranges). The outputs are
@@ -556,29 +589,25 @@ int Run(const Options& opt) {
   return code;
 }
 
-}  // namespace
-}  // namespace navmap_live
-
-int main(int argc, char** argv) {
-  using namespace navmap_live;
+int Run(int argc, char** argv) {
   Options opt = ParseArgs(argc, argv);
   navmap_apps::ConfigKeys keys;
   keys.Add("", opt.tracker.mapper);
   navmap_apps::AddMapperAliases(keys);
-  if (!navmap_apps::LoadConfig("navmap_live", keys, opt.config,
-                               [&opt] { return opt.tracker.Validate(); })) {
-    return kExitUsage;
-  }
+  navmap_apps::LoadConfig("navmap_live", keys, opt.config,
+                          [&opt] { return opt.tracker.Validate(); });
   if (opt.print_config) {
     std::printf("# odometry: %s (a flag, not a key)\n",
                 opt.odometry ? opt.odometry->ToString().c_str() : "none (constant velocity)");
     navmap_apps::PrintConfig(stdout, "navmap_live", keys);
-    return kExitOk;
+    return navmap_apps::kExitOk;
   }
-  try {
-    return Run(opt);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "navmap_live: error: %s\n", e.what());
-    return kExitRuntime;
-  }
+  return Track(opt);
+}
+
+}  // namespace
+}  // namespace navmap_live
+
+int main(int argc, char** argv) {
+  return navmap_apps::Main("navmap_live", argc, argv, navmap_live::Run);
 }

@@ -18,7 +18,10 @@
 
 namespace navmap_live {
 
-constexpr int kExitOk = 0, kExitRuntime = 1, kExitUsage = 2, kExitStrict = 4;
+/// The shared flags navmap_live has.
+constexpr unsigned kCommonFlags = navmap_apps::kStrictFlag | navmap_apps::kConfigFlag |
+                                  navmap_apps::kPrintConfigFlag | navmap_apps::kMapFlag |
+                                  navmap_apps::kSvgFlag | navmap_apps::kTrajectoryFlag;
 constexpr double kMaxTimeoutS = navmap::live::kMaxStreamTimeoutS;
 
 enum class Stamps { kSynced, kScanner, kHost };
@@ -27,7 +30,7 @@ inline const char* StampsName(Stamps s) {
   return s == Stamps::kSynced ? "synced" : s == Stamps::kScanner ? "scanner" : "host";
 }
 
-struct Options {
+struct Options : navmap_apps::CommonFlags {
   navmap::live::StreamEndpoint scanner;
   bool have_scanner = false;
   navmap::live::ColaProtocol protocol = navmap::live::ColaProtocol::kColaA;  // TCP scanners
@@ -43,8 +46,7 @@ struct Options {
   std::string device;         // TCP: the model or family, when it does not answer DeviceIdent
   bool device_limits = true;  // TCP: the device's working range narrows the sensor model
   navmap::live::LayerSelection layers;  // TCP: multi-layer devices
-  std::string trajectory, map_json, svg, config;
-  bool exit_on_eof = false, strict = false, print_config = false;
+  bool exit_on_eof = false;
   double max_backoff_s = 5.0;
   double idle_timeout_s = 3.0;
   int status = -1;  // -1: when stderr is a terminal
@@ -125,133 +127,173 @@ inline navmap::live::StreamEndpoint Endpoint(navmap_apps::ArgParser& args, bool 
   }
 }
 
-inline Options ParseArgs(int argc, char** argv) {
-  Options o;
-  navmap::MapperParams& mp = o.tracker.mapper;
-  navmap_apps::ArgParser args("navmap_live", Usage, argc, argv);
-  bool have_stamps = false, have_scanner_baud = false, have_serial_only = false;
-  bool have_tcp_only = false;  // --device, --no-device-limits, --layer, --layers
-  while (args.Next()) {
-    const std::string a = args.arg();
-    if (a == "--sick" || a == "--serial") {
-      if (o.have_scanner) args.Fail("give one scanner: --sick or --serial, once");
-      o.scanner = Endpoint(args, a == "--sick");
-      o.have_scanner = true;
-    } else if (a == "--odometry") {
-      o.odometry = Endpoint(args, true);
-    } else if (a == "--stamps") {
-      const std::string v = args.Value();
-      if (v != "synced" && v != "scanner" && v != "host")
-        args.Fail("--stamps: expected synced, scanner or host, got '" + v + "'");
-      o.stamps = v == "host" ? Stamps::kHost : v == "scanner" ? Stamps::kScanner : Stamps::kSynced;
-      have_stamps = true;
-    } else if (a == "--protocol") {
-      const std::string name = args.Value();
-      if (!navmap::live::ParseColaProtocol(name, o.protocol)) {
-        args.Fail("--protocol: unknown protocol '" + name + "' (cola-a or cola-b)");
-      }
-    } else if (a == "--device") {
-      o.device = args.Value();
-      if (navmap::live::FindSickDevice(o.device) == nullptr) {
-        args.Fail("--device: '" + o.device + "' is not in the device table (" +
-                  navmap::live::SickDeviceNames() + ")");
-      }
-      have_tcp_only = true;
-    } else if (a == "--no-device-limits") {
-      o.device_limits = false;
-      have_tcp_only = true;
-    } else if (a == "--layer") {
-      if (o.layers.mode != navmap::live::LayerSelection::Mode::kNearestZero)
-        args.Fail("--layer and --layers exclude each other");
-      o.layers.mode = navmap::live::LayerSelection::Mode::kAngle;
-      o.layers.angle_deg = args.Number();
-      if (!(o.layers.angle_deg >= -90 && o.layers.angle_deg <= 90))
-        args.Fail("--layer: must be in [-90, 90] degrees");
-      have_tcp_only = true;
-    } else if (a == "--layers") {
-      const std::string v = args.Value();
-      if (v != "all") args.Fail("--layers: expected all, got '" + v + "' (one layer: --layer DEG)");
-      if (o.layers.mode != navmap::live::LayerSelection::Mode::kNearestZero)
-        args.Fail("--layer and --layers exclude each other");
-      o.layers.mode = navmap::live::LayerSelection::Mode::kAll;
-      have_tcp_only = true;
-    } else if (a == "--measuring-range-m") {
-      if (!navmap::live::Lms2xxRangeBitsOf(args.Number(), o.range_bits))
-        args.Fail("--measuring-range-m: an LMS2xx measures to 8, 16, 32 or 80 m");
-      have_serial_only = true;
-    } else if (a == "--scanner-baud") {
-      const double b = args.Number();
-      if (!(b >= 300 && b <= 4e6 && b == std::floor(b)))
-        args.Fail("--scanner-baud: expected a line speed in baud, e.g. 9600");
-      o.scanner_baud = static_cast<unsigned>(b);
-      have_scanner_baud = true;
-    } else if (a == "--angle-step-deg") {
-      o.angle_step_deg = args.Number();
-      if (!(o.angle_step_deg > 0 && o.angle_step_deg <= 5))
-        args.Fail("--angle-step-deg: must be in (0, 5]");
-    } else if (a == "--matcher") {
-      mp.correlator.matcher = args.Matcher();
-    } else if (a == "--algorithm") {
-      mp.segmenter.algorithm = args.Algorithm();
-    } else if (a == "--stream-segmenter") {
-      const std::string name = args.Value();
-      const auto alg = navmap::ParseAlgorithm(name);
-      if (!alg || *alg == navmap::Algorithm::kIepf) {
-        args.Fail("--stream-segmenter: '" + name + "' is not successive (sef or lt)");
-      }
-      o.stream_algorithm = *alg;
-    } else if (a == "--config") {
-      o.config = args.Value();
-    } else if (a == "--trajectory") {
-      o.trajectory = args.Value();
-    } else if (a == "--map") {
-      o.map_json = args.Value();
-    } else if (a == "--svg") {
-      o.svg = args.Value();
-    } else if (a == "--max-range-m") {
-      o.sensor.max_range_m = args.Number();
-      if (!(o.sensor.max_range_m > 0 && o.sensor.max_range_m <= navmap::limits::kMaxRangeM))
-        args.Fail("--max-range-m: must be in (0, 1000] m (no 2D scanner reaches further)");
-    } else if (a == "--min-range-m") {
-      o.sensor.min_range_m = args.Number();
-      if (!(o.sensor.min_range_m >= 0 && o.sensor.min_range_m < navmap::limits::kMaxRangeM))
-        args.Fail("--min-range-m: must be in [0, 1000) m");
-    } else if (a == "--range-noise-m") {
-      o.sensor.range_noise_m = args.Number();
-      if (!(o.sensor.range_noise_m > 0 && o.sensor.range_noise_m <= navmap::limits::kMaxRangeM))
-        args.Fail("--range-noise-m: must be in (0, 1000] m");
-    } else if (a == "--sensor-pose") {
-      o.T_robot_sensor = ParsePose(args);
-    } else if (a == "--max-backoff-s") {
-      o.max_backoff_s = args.Number();
-      if (!(o.max_backoff_s > 0 && o.max_backoff_s <= kMaxTimeoutS))
-        args.Fail("--max-backoff-s: must be in (0, 86400] s");
-    } else if (a == "--idle-timeout-s") {
-      o.idle_timeout_s = args.Number();
-      if (!(o.idle_timeout_s >= 0 && o.idle_timeout_s <= kMaxTimeoutS))
-        args.Fail("--idle-timeout-s: must be in [0, 86400] s (0: never)");
-    } else if (a == "--exit-on-eof") {
-      o.exit_on_eof = true;
-    } else if (a == "--strict") {
-      o.strict = true;
-    } else if (a == "--print-config") {
-      o.print_config = true;
-    } else if (a == "--status" || a == "--no-status") {
-      o.status = a == "--status" ? 1 : 0;
-    } else {
-      args.Fail("unknown option " + a);
+/// The flags seen that only some scanners have, for CheckFlagCombinations.
+struct SeenFlags {
+  bool stamps = false, scanner_baud = false;
+  bool serial_only = false;  // --measuring-range-m
+  bool tcp_only = false;     // --device, --no-device-limits, --layer, --layers
+};
+
+/// Takes the current argument if it names the streams (scanner, odometry, stamps, framing);
+/// false if it does not.
+inline bool TakeStreamFlag(navmap_apps::ArgParser& args, Options& o, SeenFlags& seen) {
+  const std::string& a = args.arg();
+  if (a == "--sick" || a == "--serial") {
+    if (o.have_scanner) args.Fail("give one scanner: --sick or --serial, once");
+    o.scanner = Endpoint(args, a == "--sick");
+    o.have_scanner = true;
+  } else if (a == "--odometry") {
+    o.odometry = Endpoint(args, true);
+  } else if (a == "--stamps") {
+    const std::string v = args.Value();
+    if (v != "synced" && v != "scanner" && v != "host")
+      args.Fail("--stamps: expected synced, scanner or host, got '" + v + "'");
+    o.stamps = v == "host" ? Stamps::kHost : v == "scanner" ? Stamps::kScanner : Stamps::kSynced;
+    seen.stamps = true;
+  } else if (a == "--protocol") {
+    const std::string name = args.Value();
+    if (!navmap::live::ParseColaProtocol(name, o.protocol)) {
+      args.Fail("--protocol: unknown protocol '" + name + "' (cola-a or cola-b)");
     }
+  } else {
+    return false;
   }
+  return true;
+}
+
+/// Takes the current argument if it is a flag of TCP scanners (device, layers); false if not.
+inline bool TakeTcpFlag(navmap_apps::ArgParser& args, Options& o, SeenFlags& seen) {
+  const std::string& a = args.arg();
+  using Mode = navmap::live::LayerSelection::Mode;
+  if (a == "--device") {
+    o.device = args.Value();
+    if (navmap::live::FindSickDevice(o.device) == nullptr) {
+      args.Fail("--device: '" + o.device + "' is not in the device table (" +
+                navmap::live::SickDeviceNames() + ")");
+    }
+  } else if (a == "--no-device-limits") {
+    o.device_limits = false;
+  } else if (a == "--layer") {
+    if (o.layers.mode != Mode::kNearestZero) args.Fail("--layer and --layers exclude each other");
+    o.layers.mode = Mode::kAngle;
+    o.layers.angle_deg = args.Number();
+    if (!(o.layers.angle_deg >= -90 && o.layers.angle_deg <= 90))
+      args.Fail("--layer: must be in [-90, 90] degrees");
+  } else if (a == "--layers") {
+    const std::string v = args.Value();
+    if (v != "all") args.Fail("--layers: expected all, got '" + v + "' (one layer: --layer DEG)");
+    if (o.layers.mode != Mode::kNearestZero) args.Fail("--layer and --layers exclude each other");
+    o.layers.mode = Mode::kAll;
+  } else {
+    return false;
+  }
+  seen.tcp_only = true;
+  return true;
+}
+
+/// Takes the current argument if it is a flag of serial LMS2xx scanners; false if not.
+inline bool TakeSerialFlag(navmap_apps::ArgParser& args, Options& o, SeenFlags& seen) {
+  const std::string& a = args.arg();
+  if (a == "--measuring-range-m") {
+    if (!navmap::live::Lms2xxRangeBitsOf(args.Number(), o.range_bits))
+      args.Fail("--measuring-range-m: an LMS2xx measures to 8, 16, 32 or 80 m");
+    seen.serial_only = true;
+  } else if (a == "--scanner-baud") {
+    const double b = args.Number();
+    if (!(b >= 300 && b <= 4e6 && b == std::floor(b)))
+      args.Fail("--scanner-baud: expected a line speed in baud, e.g. 9600");
+    o.scanner_baud = static_cast<unsigned>(b);
+    seen.scanner_baud = true;
+  } else if (a == "--angle-step-deg") {
+    o.angle_step_deg = args.Number();
+    if (!(o.angle_step_deg > 0 && o.angle_step_deg <= 5))
+      args.Fail("--angle-step-deg: must be in (0, 5]");
+  } else {
+    return false;
+  }
+  return true;
+}
+
+/// Takes the current argument if it is a flag of the segmenters or the matcher; false if not.
+inline bool TakeMapperFlag(navmap_apps::ArgParser& args, Options& o) {
+  const std::string& a = args.arg();
+  navmap::MapperParams& mp = o.tracker.mapper;
+  if (a == "--matcher") {
+    mp.correlator.matcher = args.Matcher();
+  } else if (a == "--algorithm") {
+    mp.segmenter.algorithm = args.Algorithm();
+  } else if (a == "--stream-segmenter") {
+    const std::string name = args.Value();
+    const auto alg = navmap::ParseAlgorithm(name);
+    if (!alg || *alg == navmap::Algorithm::kIepf) {
+      args.Fail("--stream-segmenter: '" + name + "' is not successive (sef or lt)");
+    }
+    o.stream_algorithm = *alg;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+/// Takes the current argument if it is a flag of the sensor model; false if not.
+inline bool TakeRangeFlag(navmap_apps::ArgParser& args, Options& o) {
+  const std::string& a = args.arg();
+  using navmap::limits::kMaxRangeM;
+  if (a == "--max-range-m") {
+    o.sensor.max_range_m = args.Number();
+    if (!(o.sensor.max_range_m > 0 && o.sensor.max_range_m <= kMaxRangeM))
+      args.Fail("--max-range-m: must be in (0, 1000] m (no 2D scanner reaches further)");
+  } else if (a == "--min-range-m") {
+    o.sensor.min_range_m = args.Number();
+    if (!(o.sensor.min_range_m >= 0 && o.sensor.min_range_m < kMaxRangeM))
+      args.Fail("--min-range-m: must be in [0, 1000) m");
+  } else if (a == "--range-noise-m") {
+    o.sensor.range_noise_m = args.Number();
+    if (!(o.sensor.range_noise_m > 0 && o.sensor.range_noise_m <= kMaxRangeM))
+      args.Fail("--range-noise-m: must be in (0, 1000] m");
+  } else if (a == "--sensor-pose") {
+    o.T_robot_sensor = ParsePose(args);
+  } else {
+    return false;
+  }
+  return true;
+}
+
+/// Takes the current argument if it is a flag of the connection and the run (backoff, idle
+/// timeout, end of stream, status line); false if not.
+inline bool TakeRunFlag(navmap_apps::ArgParser& args, Options& o) {
+  const std::string& a = args.arg();
+  if (a == "--max-backoff-s") {
+    o.max_backoff_s = args.Number();
+    if (!(o.max_backoff_s > 0 && o.max_backoff_s <= kMaxTimeoutS))
+      args.Fail("--max-backoff-s: must be in (0, 86400] s");
+  } else if (a == "--idle-timeout-s") {
+    o.idle_timeout_s = args.Number();
+    if (!(o.idle_timeout_s >= 0 && o.idle_timeout_s <= kMaxTimeoutS))
+      args.Fail("--idle-timeout-s: must be in [0, 86400] s (0: never)");
+  } else if (a == "--exit-on-eof") {
+    o.exit_on_eof = true;
+  } else if (a == "--status" || a == "--no-status") {
+    o.status = a == "--status" ? 1 : 0;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+/// The rules between flags: what each kind of scanner takes, and the line speeds.
+inline void CheckFlagCombinations(const navmap_apps::ArgParser& args, Options& o,
+                                  const SeenFlags& seen) {
   if (!o.have_scanner && !o.print_config)
     args.Fail("no scanner given: --sick tcp://HOST:PORT or --serial DEVICE:BAUD");
   const bool serial = o.scanner.kind == navmap::live::StreamEndpoint::Kind::kSerial;
-  if (serial && have_stamps && o.stamps != Stamps::kHost) {
+  if (serial && seen.stamps && o.stamps != Stamps::kHost) {
     args.Fail("--stamps: serial LMS2xx telegrams carry no scanner clock; use host");
   }
   if (serial) o.stamps = Stamps::kHost;
-  if (!serial && have_scanner_baud) args.Fail("--scanner-baud: for --serial scanners");
-  if (!serial && have_serial_only) args.Fail("--measuring-range-m: for --serial scanners");
-  if (serial && have_tcp_only) {
+  if (!serial && seen.scanner_baud) args.Fail("--scanner-baud: for --serial scanners");
+  if (!serial && seen.serial_only) args.Fail("--measuring-range-m: for --serial scanners");
+  if (serial && seen.tcp_only) {
     args.Fail("--device, --no-device-limits, --layer and --layers: for --sick scanners (an "
               "LMS2xx has one layer and is named by --measuring-range-m)");
   }
@@ -267,6 +309,20 @@ inline Options ParseArgs(int argc, char** argv) {
   }
   if (!(o.sensor.max_range_m > o.sensor.min_range_m))
     args.Fail("--max-range-m: must be > --min-range-m");
+}
+
+inline Options ParseArgs(int argc, char** argv) {
+  Options o;
+  navmap_apps::ArgParser args("navmap_live", Usage, argc, argv);
+  SeenFlags seen;
+  while (args.Next()) {
+    if (!(TakeStreamFlag(args, o, seen) || TakeTcpFlag(args, o, seen) ||
+          TakeSerialFlag(args, o, seen) || TakeMapperFlag(args, o) || TakeRangeFlag(args, o) ||
+          TakeRunFlag(args, o) || args.Common(o, kCommonFlags))) {
+      args.Fail("unknown option " + args.arg());
+    }
+  }
+  CheckFlagCombinations(args, o, seen);
   if (o.status < 0) o.status = isatty(STDERR_FILENO) ? 1 : 0;
   return o;
 }

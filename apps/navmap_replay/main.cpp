@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "common/progress.hpp"
+#include "common/tool_main.hpp"
 #include "navmap/eval/trajectory.hpp"
 #include "navmap/io/log_reader.hpp"
 #include "navmap/map/map_io.hpp"
@@ -94,7 +95,7 @@ void WriteMapOutputs(const Options& opt, const navmap::IncrementalMapper& mapper
   }
 }
 
-int Run(const Options& opt) {
+int Replay(const Options& opt) {
   const auto start = std::chrono::steady_clock::now();
   navmap::io::ReaderOptions ro;
   ro.strict = opt.strict;
@@ -122,36 +123,25 @@ int Run(const Options& opt) {
   for (const std::string* f : {&opt.trajectory, &opt.map_json, &opt.svg, &opt.report}) {
     if (!f->empty()) std::printf("wrote %s\n", f->c_str());
   }
-  return kExitOk;
+  return navmap_apps::kExitOk;
 }
 
 }  // namespace
-}  // namespace navmap_replay
 
-int main(int argc, char** argv) {
-  using namespace navmap_replay;
+int Run(int argc, char** argv) {
   Options opt = ParseArgs(argc, argv);
   navmap_apps::ConfigKeys keys;
   keys.Add("", opt.params);
   navmap_apps::AddMapperAliases(keys);
   navmap_apps::AddSensorKeys(keys, opt.sensor);
-  const bool ok = navmap_apps::LoadConfig("navmap_replay", keys, opt.config, [&opt] {
-    std::vector<navmap::Violation> v = opt.params.Validate(), s = opt.sensor.Validate();
-    v.insert(v.end(), s.begin(), s.end());
-    return v;
-  });
-  if (!ok) return kExitUsage;
-  if (opt.print_config) {
-    navmap_apps::PrintConfig(stdout, "navmap_replay", keys);
-    return kExitOk;
+  if (!navmap_apps::Configure("navmap_replay", keys, opt, opt.params, opt.sensor)) {
+    return navmap_apps::kExitOk;
   }
-  try {
-    return Run(opt);
-  } catch (const navmap::ParseError& e) {
-    std::fprintf(stderr, "navmap_replay: error: %s\n", e.what());
-    return opt.strict ? kExitStrict : kExitInput;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "navmap_replay: error: %s\n", e.what());
-    return kExitRuntime;
-  }
+  return navmap_apps::StopAtFirstCorruptRecord(opt.strict, [&opt] { return Replay(opt); });
+}
+
+}  // namespace navmap_replay
+
+int main(int argc, char** argv) {
+  return navmap_apps::Main("navmap_replay", argc, argv, navmap_replay::Run);
 }

@@ -1,8 +1,6 @@
 #pragma once
 // Command-line options of navmap_replay.
 
-#include <unistd.h>
-
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -14,16 +12,18 @@
 
 namespace navmap_replay {
 
-constexpr int kExitOk = 0, kExitRuntime = 1, kExitUsage = 2, kExitInput = 3, kExitStrict = 4;
+/// The shared flags navmap_replay has.
+constexpr unsigned kCommonFlags = navmap_apps::kStrictFlag | navmap_apps::kProgressFlag |
+                                  navmap_apps::kConfigFlag | navmap_apps::kPrintConfigFlag |
+                                  navmap_apps::kMapFlag | navmap_apps::kSvgFlag |
+                                  navmap_apps::kTrajectoryFlag;
 
-struct Options {
+struct Options : navmap_apps::CommonFlags {
   std::string log;
   navmap::MapperParams params;
   navmap::io::SensorOverrides sensor;
   navmap::io::BagOptions bag;  ///< ROS bags: topics and frames
-  std::string trajectory, map_json, svg, report, config;
-  bool strict = false, print_config = false;
-  int progress = -1;  // -1: when stderr is a terminal
+  std::string report;
 };
 
 inline void Usage(FILE* f) {
@@ -60,24 +60,11 @@ inline Options ParseArgs(int argc, char** argv) {
       o.params.correlator.matcher = args.Matcher();
     } else if (a == "--algorithm") {
       o.params.segmenter.algorithm = args.Algorithm();
-    } else if (a == "--trajectory") {
-      o.trajectory = args.Value();
-    } else if (a == "--map") {
-      o.map_json = args.Value();
-    } else if (a == "--svg") {
-      o.svg = args.Value();
     } else if (a == "--report") {
       o.report = args.Value();
-    } else if (a == "--config") {
-      o.config = args.Value();
     } else if (a == "--no-odometry") {
       o.params.use_odometry = false;
-    } else if (a == "--strict") {
-      o.strict = true;
-    } else if (a == "--progress" || a == "--no-progress") {
-      o.progress = a == "--progress" ? 1 : 0;
-    } else if (a == "--print-config") {
-      o.print_config = true;
+    } else if (args.Common(o, kCommonFlags)) {
     } else if (navmap_apps::TakeSensorFlag(args, o.sensor)) {
     } else if (navmap_apps::TakeBagFlag(args, o.bag)) {
     } else {
@@ -85,7 +72,7 @@ inline Options ParseArgs(int argc, char** argv) {
     }
   }
   if (o.log.empty() && !o.print_config) args.Fail("no LOG given");
-  if (o.progress < 0) o.progress = isatty(STDERR_FILENO) ? 1 : 0;
+  o.ResolveProgress();
   return o;
 }
 

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "common/clock.hpp"
+#include "common/tool_main.hpp"
 #include "links.hpp"
 #include "navmap/error.hpp"
 #include "navmap/io/log_reader.hpp"
@@ -472,7 +473,7 @@ class Server {
   long session_ = 0;  // incremented per client, so handlers of a dropped one do nothing
 };
 
-int Run(const Options& opt) {
+int Serve(const Options& opt) {
   ScanSource source(opt.log, opt.bag);
   const navmap::Scan* first = source.Peek();
   if (first == nullptr) throw navmap::ParseError(opt.log, 0, "the log has no scans");
@@ -494,22 +495,14 @@ int Run(const Options& opt) {
   server.Start();
   io.run();
   if (!opt.pty_link.empty()) unlink(opt.pty_link.c_str());
-  return kExitOk;
+  return navmap_apps::kExitOk;
 }
+
+int Run(int argc, char** argv) { return Serve(ParseArgs(argc, argv)); }
 
 }  // namespace
 }  // namespace navmap_scanner_emulator
 
 int main(int argc, char** argv) {
-  using namespace navmap_scanner_emulator;
-  const Options opt = ParseArgs(argc, argv);
-  try {
-    return Run(opt);
-  } catch (const navmap::ParseError& e) {
-    std::fprintf(stderr, "navmap_scanner_emulator: error: %s\n", e.what());
-    return kExitInput;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "navmap_scanner_emulator: error: %s\n", e.what());
-    return kExitRuntime;
-  }
+  return navmap_apps::Main("navmap_scanner_emulator", argc, argv, navmap_scanner_emulator::Run);
 }

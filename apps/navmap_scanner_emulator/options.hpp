@@ -11,8 +11,6 @@
 
 namespace navmap_scanner_emulator {
 
-constexpr int kExitOk = 0, kExitRuntime = 1, kExitUsage = 2, kExitInput = 3;
-
 enum class Protocol { kColaA, kColaB, kLms2xx };
 
 struct Options {
@@ -103,77 +101,99 @@ inline long Integer(navmap_apps::ArgParser& args, long min, long max) {
   return static_cast<long>(v);
 }
 
-inline Options ParseArgs(int argc, char** argv) {
-  Options o;
-  navmap_apps::ArgParser args("navmap_scanner_emulator", Usage, argc, argv);
-  bool serial_flag = false;  // --baud or --measuring-range-m: lms2xx only
-  while (args.Next()) {
-    const std::string a = args.arg();
-    if (navmap_apps::TakeBagFlag(args, o.bag)) {
-    } else if (a == "--port") {
-      o.port = static_cast<int>(Integer(args, 0, 65535));
-    } else if (a == "--odometry-port") {
-      o.odometry_port = static_cast<int>(Integer(args, 0, 65535));
-    } else if (a == "--protocol") {
-      const std::string name = args.Value();
-      if (name == "cola-a") {
-        o.protocol = Protocol::kColaA;
-      } else if (name == "cola-b") {
-        o.protocol = Protocol::kColaB;
-      } else if (name == "lms2xx") {
-        o.protocol = Protocol::kLms2xx;
-      } else {
-        args.Fail("--protocol: unknown protocol '" + name + "' (cola-a, cola-b or lms2xx)");
-      }
-    } else if (a == "--baud") {
-      o.baud = static_cast<unsigned>(Integer(args, 300, 4000000));
-      if (!navmap::live::IsLms2xxBaud(o.baud))
-        args.Fail("--baud: an LMS2xx runs at 9600, 19200, 38400 or 500000 baud");
-      serial_flag = true;
-    } else if (a == "--measuring-range-m") {
-      o.measuring_range_m = args.Number();
-      navmap::live::Lms2xxRangeBits bits{};
-      if (!navmap::live::Lms2xxRangeBitsOf(o.measuring_range_m, bits))
-        args.Fail("--measuring-range-m: an LMS2xx measures to 8, 16, 32 or 80 m");
-      serial_flag = true;
-    } else if (a == "--pty-link") {
-      o.pty_link = args.Value();
-    } else if (a == "--rate-hz") {
-      o.rate_hz = args.Number();
-      // Up to 10 kHz (no scanner turns faster than 100 Hz); a period of at least 0.1 ms.
-      if (!(o.rate_hz > 0 && o.rate_hz <= 1e4)) args.Fail("--rate-hz: must be in (0, 10000]");
-    } else if (a == "--scans") {
-      o.max_scans = Integer(args, 1, 1L << 40);
-    } else if (a == "--speed") {
-      o.speed = args.Number();
-      // 1e-3 (a 1 s gap of the log lasts 17 min) to 1e4 (faster is --fast).
-      if (!(o.speed >= 1e-3 && o.speed <= 1e4)) args.Fail("--speed: must be in [0.001, 10000]");
-    } else if (a == "--fast") {
-      o.fast = true;
-    } else if (a == "--chunk-bytes") {
-      o.chunk_bytes = static_cast<int>(Integer(args, 1, 1 << 20));
-    } else if (a == "--fault-every") {
-      o.fault_every = Integer(args, 1, 1L << 30);
-    } else if (a == "--drop-after-bytes") {
-      o.drop_after_bytes = Integer(args, 1, 1L << 40);
-    } else if (a == "--silent-connections") {
-      o.silent_connections = Integer(args, 0, 1000);
-    } else if (a == "--clock") {
-      const std::string v = args.Value();
-      if (v != "log" && v != "host") args.Fail("--clock: expected log or host, got '" + v + "'");
-      o.host_clock = v == "host";
-    } else if (a == "--device") {
-      o.device = args.Value();
-      if (o.device.empty() || o.device.size() > 64 ||
-          o.device.find_first_of(" \x02\x03") != std::string::npos) {
-        args.Fail("--device: a name of 1 to 64 characters without spaces");
-      }
-    } else if (a == "--clock-restart-after") {
-      o.clock_restart_after = Integer(args, 1, 1L << 40);
-    } else {
-      args.TakeLog(o.log);
+/// --protocol NAME.
+inline Protocol ProtocolFlag(navmap_apps::ArgParser& args) {
+  const std::string name = args.Value();
+  if (name == "cola-a") return Protocol::kColaA;
+  if (name == "cola-b") return Protocol::kColaB;
+  if (name == "lms2xx") return Protocol::kLms2xx;
+  args.Fail("--protocol: unknown protocol '" + name + "' (cola-a, cola-b or lms2xx)");
+}
+
+/// Takes the current argument if it is a flag of the link and of the scanner it plays (port,
+/// protocol, line speed, measuring range, name); false if it is not one. `serial_flag` is set
+/// by the flags of --protocol lms2xx only.
+inline bool TakeLinkFlag(navmap_apps::ArgParser& args, Options& o, bool& serial_flag) {
+  const std::string& a = args.arg();
+  if (a == "--port") {
+    o.port = static_cast<int>(Integer(args, 0, 65535));
+  } else if (a == "--odometry-port") {
+    o.odometry_port = static_cast<int>(Integer(args, 0, 65535));
+  } else if (a == "--protocol") {
+    o.protocol = ProtocolFlag(args);
+  } else if (a == "--baud") {
+    o.baud = static_cast<unsigned>(Integer(args, 300, 4000000));
+    if (!navmap::live::IsLms2xxBaud(o.baud))
+      args.Fail("--baud: an LMS2xx runs at 9600, 19200, 38400 or 500000 baud");
+    serial_flag = true;
+  } else if (a == "--measuring-range-m") {
+    o.measuring_range_m = args.Number();
+    navmap::live::Lms2xxRangeBits bits{};
+    if (!navmap::live::Lms2xxRangeBitsOf(o.measuring_range_m, bits))
+      args.Fail("--measuring-range-m: an LMS2xx measures to 8, 16, 32 or 80 m");
+    serial_flag = true;
+  } else if (a == "--pty-link") {
+    o.pty_link = args.Value();
+  } else if (a == "--device") {
+    o.device = args.Value();
+    if (o.device.empty() || o.device.size() > 64 ||
+        o.device.find_first_of(" \x02\x03") != std::string::npos) {
+      args.Fail("--device: a name of 1 to 64 characters without spaces");
     }
+  } else {
+    return false;
   }
+  return true;
+}
+
+/// Takes the current argument if it is a flag of the timing (rate, speed, clock, scans); false
+/// if it is not one.
+inline bool TakeTimingFlag(navmap_apps::ArgParser& args, Options& o) {
+  const std::string& a = args.arg();
+  if (a == "--rate-hz") {
+    o.rate_hz = args.Number();
+    // Up to 10 kHz (no scanner turns faster than 100 Hz); a period of at least 0.1 ms.
+    if (!(o.rate_hz > 0 && o.rate_hz <= 1e4)) args.Fail("--rate-hz: must be in (0, 10000]");
+  } else if (a == "--scans") {
+    o.max_scans = Integer(args, 1, 1L << 40);
+  } else if (a == "--speed") {
+    o.speed = args.Number();
+    // 1e-3 (a 1 s gap of the log lasts 17 min) to 1e4 (faster is --fast).
+    if (!(o.speed >= 1e-3 && o.speed <= 1e4)) args.Fail("--speed: must be in [0.001, 10000]");
+  } else if (a == "--fast") {
+    o.fast = true;
+  } else if (a == "--clock") {
+    const std::string v = args.Value();
+    if (v != "log" && v != "host") args.Fail("--clock: expected log or host, got '" + v + "'");
+    o.host_clock = v == "host";
+  } else if (a == "--clock-restart-after") {
+    o.clock_restart_after = Integer(args, 1, 1L << 40);
+  } else {
+    return false;
+  }
+  return true;
+}
+
+/// Takes the current argument if it is a fault flag; false if it is not one.
+inline bool TakeFaultFlag(navmap_apps::ArgParser& args, Options& o) {
+  const std::string& a = args.arg();
+  if (a == "--chunk-bytes") {
+    o.chunk_bytes = static_cast<int>(Integer(args, 1, 1 << 20));
+  } else if (a == "--fault-every") {
+    o.fault_every = Integer(args, 1, 1L << 30);
+  } else if (a == "--drop-after-bytes") {
+    o.drop_after_bytes = Integer(args, 1, 1L << 40);
+  } else if (a == "--silent-connections") {
+    o.silent_connections = Integer(args, 0, 1000);
+  } else {
+    return false;
+  }
+  return true;
+}
+
+/// The rules between flags: what excludes what, and what is for one protocol only.
+inline void CheckFlagCombinations(const navmap_apps::ArgParser& args, const Options& o,
+                                  bool serial_flag) {
   if (o.log.empty()) args.Fail("no LOG given");
   if (o.protocol == Protocol::kLms2xx && o.device != Options().device) {
     args.Fail("--device: for the TCP protocols (an LMS2xx does not name itself)");
@@ -192,6 +212,20 @@ inline Options ParseArgs(int argc, char** argv) {
   if (serial && (o.drop_after_bytes > 0 || o.silent_connections > 0)) {
     args.Fail("--drop-after-bytes and --silent-connections are TCP faults (cola-a, cola-b)");
   }
+}
+
+inline Options ParseArgs(int argc, char** argv) {
+  Options o;
+  navmap_apps::ArgParser args("navmap_scanner_emulator", Usage, argc, argv);
+  bool serial_flag = false;  // --baud or --measuring-range-m: lms2xx only
+  while (args.Next()) {
+    if (navmap_apps::TakeBagFlag(args, o.bag) || TakeLinkFlag(args, o, serial_flag) ||
+        TakeTimingFlag(args, o) || TakeFaultFlag(args, o)) {
+      continue;
+    }
+    args.TakeLog(o.log);
+  }
+  CheckFlagCombinations(args, o, serial_flag);
   return o;
 }
 

@@ -16,6 +16,7 @@
 #include "navmap/segmentation/segmenter.hpp"
 #include "options.hpp"
 #include "common/progress.hpp"
+#include "common/tool_main.hpp"
 #include "report.hpp"
 
 namespace navmap_segment {
@@ -197,7 +198,7 @@ int RunMain(const Options& opt) {
     if (!jsonl) throw navmap::Error("cannot write " + opt.output);
   }
   PrintOutputs(stdout, opt);
-  return 0;
+  return navmap_apps::kExitOk;
 }
 
 int RunSweep(const Options& opt) {
@@ -225,34 +226,23 @@ int RunSweep(const Options& opt) {
               means.front() > 0 ? means.back() / means.front() : 0.0);
   PrintSummary(stdout, opt, navmap::SegmentationDiagnostics{}, read_diag);
   navmap_apps::PrintSensorReport(stdout, sensor);
-  return 0;
+  return navmap_apps::kExitOk;
+}
+
+int Run(int argc, char** argv) {
+  Options opt = ParseArgs(argc, argv);
+  navmap_apps::ConfigKeys keys;
+  keys.Add("segmenter.", opt.params);
+  navmap_apps::AddSensorKeys(keys, opt.sensor);
+  if (!navmap_apps::Configure("navmap_segment", keys, opt, opt.params, opt.sensor)) {
+    return navmap_apps::kExitOk;
+  }
+  return navmap_apps::StopAtFirstCorruptRecord(
+      opt.strict, [&opt] { return opt.sweep ? RunSweep(opt) : RunMain(opt); });
 }
 
 }  // namespace navmap_segment
 
 int main(int argc, char** argv) {
-  using namespace navmap_segment;
-  Options opt = ParseArgs(argc, argv);
-  navmap_apps::ConfigKeys keys;
-  keys.Add("segmenter.", opt.params);
-  navmap_apps::AddSensorKeys(keys, opt.sensor);
-  const bool ok = navmap_apps::LoadConfig("navmap_segment", keys, opt.config, [&opt] {
-    std::vector<navmap::Violation> v = opt.params.Validate(), s = opt.sensor.Validate();
-    v.insert(v.end(), s.begin(), s.end());
-    return v;
-  });
-  if (!ok) return kExitUsage;
-  if (opt.print_config) {
-    navmap_apps::PrintConfig(stdout, "navmap_segment", keys);
-    return kExitOk;
-  }
-  try {
-    return opt.sweep ? RunSweep(opt) : RunMain(opt);
-  } catch (const navmap::ParseError& e) {
-    std::fprintf(stderr, "navmap_segment: error: %s\n", e.what());
-    return opt.strict ? kExitStrict : kExitInput;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "navmap_segment: error: %s\n", e.what());
-    return kExitRuntime;
-  }
+  return navmap_apps::Main("navmap_segment", argc, argv, navmap_segment::Run);
 }

@@ -1,8 +1,6 @@
 #pragma once
 // Command-line options of navmap_segment.
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -26,16 +24,18 @@ using navmap::Algorithm;
 using navmap::Scan;
 using navmap::SegmentationResult;
 
-constexpr int kExitOk = 0, kExitRuntime = 1, kExitUsage = 2, kExitInput = 3, kExitStrict = 4;
+/// The shared flags navmap_segment has.
+constexpr unsigned kCommonFlags = navmap_apps::kStrictFlag | navmap_apps::kProgressFlag |
+                                  navmap_apps::kConfigFlag | navmap_apps::kPrintConfigFlag |
+                                  navmap_apps::kSvgFlag;
 
-struct Options {
+struct Options : navmap_apps::CommonFlags {
   std::string log;
   navmap::SegmenterParams params;
   navmap::io::SensorOverrides sensor;
   navmap::io::BagOptions bag;  ///< ROS bags: topics and frames
-  std::string output, summary_json, svg, config;
-  bool sweep = false, strict = false, print_config = false;
-  int progress = -1;  // -1: when stderr is a terminal
+  std::string output, summary_json;
+  bool sweep = false;
 };
 
 inline void Usage(FILE* f) {
@@ -89,18 +89,9 @@ inline Options ParseArgs(int argc, char** argv) {
       o.output = args.Value();
     } else if (a == "--summary-json") {
       o.summary_json = args.Value();
-    } else if (a == "--svg") {
-      o.svg = args.Value();
     } else if (a == "--sweep") {
       o.sweep = true;
-    } else if (a == "--strict") {
-      o.strict = true;
-    } else if (a == "--progress" || a == "--no-progress") {
-      o.progress = a == "--progress" ? 1 : 0;
-    } else if (a == "--config") {
-      o.config = args.Value();
-    } else if (a == "--print-config") {
-      o.print_config = true;
+    } else if (args.Common(o, kCommonFlags)) {
     } else if (navmap_apps::TakeSensorFlag(args, o.sensor)) {
     } else if (navmap_apps::TakeBagFlag(args, o.bag)) {
     } else {
@@ -110,7 +101,7 @@ inline Options ParseArgs(int argc, char** argv) {
   if (o.log.empty() && !o.print_config) args.Fail("no LOG given");
   if (threshold >= 0.0) o.params.set_main_threshold_m(threshold);
   if (slope >= 0.0) SetThresholdSlope(o.params, slope);
-  if (o.progress < 0) o.progress = isatty(STDERR_FILENO) ? 1 : 0;
+  o.ResolveProgress();
   return o;
 }
 
