@@ -26,6 +26,8 @@ navmap_add_test(segmentation_property_test segmentation_property_test.cpp)
 navmap_add_test(segmentation_accuracy_test segmentation_accuracy_test.cpp)
 navmap_add_test(sim_test sim_test.cpp)
 navmap_add_test(io_test io_test.cpp)
+navmap_add_test(rawlog_reader_test rawlog_reader_test.cpp)
+navmap_add_test(carmen_reader_test carmen_reader_test.cpp)
 # Hostile rawlogs, generated from the shipped one; the framing of the rawlog reader's stream.
 navmap_add_test(rawlog_hostile_test rawlog_hostile_test.cpp rawlog_framing_test.cpp)
 target_include_directories(rawlog_hostile_test PRIVATE ${PROJECT_SOURCE_DIR}/src/io)
@@ -51,9 +53,12 @@ target_link_libraries(matching_test PRIVATE Ceres::ceres)
 navmap_add_test(replay_test replay_test.cpp)
 navmap_add_test(incremental_mapper_test incremental_mapper_test.cpp)
 navmap_add_test(lms2xx_test lms2xx_test.cpp)
+navmap_add_test(lms2xx_faults_test lms2xx_faults_test.cpp)
 navmap_add_test(clock_sync_test clock_sync_test.cpp)
+navmap_add_test(live_odometry_test live_odometry_test.cpp)
 navmap_add_test(live_tracker_test live_tracker_test.cpp)
-target_link_libraries(live_tracker_test PRIVATE navmap::asio)
+navmap_add_test(stream_client_test stream_client_test.cpp)
+target_link_libraries(stream_client_test PRIVATE navmap::asio)
 # The README's example is a plain program (no GoogleTest), run as a test.
 add_executable(readme_example_test readme_example_test.cpp)
 target_link_libraries(readme_example_test PRIVATE navmap::navmap navmap_test_support)
@@ -80,7 +85,7 @@ add_test(NAME install_consumer
           -DLIBEXECDIR=${CMAKE_INSTALL_LIBEXECDIR} -DSHARED=${BUILD_SHARED_LIBS}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
-navmap_add_test(live_test live_test.cpp live_resync_test.cpp live_limits_test.cpp live_tools_test.cpp live_hostile_tools_test.cpp cola_devices_test.cpp)
+navmap_add_test(live_test cola_test.cpp live_resync_test.cpp live_limits_test.cpp live_tools_test.cpp live_hostile_tools_test.cpp cola_devices_test.cpp)
 if(NAVMAP_BUILD_APPS)
   target_compile_definitions(live_test PRIVATE
     NAVMAP_LIVE_BIN="$<TARGET_FILE:navmap_live>"
@@ -121,11 +126,18 @@ add_test(NAME bag_storage_fixtures
           ${NAVMAP_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/bags/storage_fixtures.py
           ${navmap_bag_fixtures})
 set_tests_properties(bag_storage_fixtures PROPERTIES FIXTURES_SETUP bag_fixtures TIMEOUT 300)
-add_executable(bag_storage_test bag_storage_test.cpp)
-target_link_libraries(bag_storage_test PRIVATE navmap::navmap navmap_test_support navmap_warnings
-                                               GTest::gtest GTest::gtest_main SQLite::SQLite3
-                                               PkgConfig::navmap_zstd PkgConfig::navmap_lz4 BZip2::BZip2)
-target_compile_definitions(bag_storage_test PRIVATE NAVMAP_BAG_FIXTURES_DIR="${navmap_bag_fixtures}")
-target_include_directories(bag_storage_test PRIVATE ${PROJECT_SOURCE_DIR}/src/io/bag)
-gtest_discover_tests(bag_storage_test DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60 TEST_PREFIX bag_storage.
-                     PROPERTIES FIXTURES_REQUIRED bag_fixtures)
+# The tests of the storage (bag_storage_test.cpp and one file per damaged storage), all named
+# bag_storage.<suite>.<test>.
+function(navmap_add_bag_storage_test name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE navmap::navmap navmap_test_support navmap_warnings
+                                        GTest::gtest GTest::gtest_main SQLite::SQLite3
+                                        PkgConfig::navmap_zstd PkgConfig::navmap_lz4 BZip2::BZip2)
+  target_compile_definitions(${name} PRIVATE NAVMAP_BAG_FIXTURES_DIR="${navmap_bag_fixtures}")
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src/io/bag)
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60 TEST_PREFIX bag_storage.
+                       PROPERTIES FIXTURES_REQUIRED bag_fixtures)
+endfunction()
+navmap_add_bag_storage_test(bag_storage_test)
+navmap_add_bag_storage_test(mcap_storage_test)
+navmap_add_bag_storage_test(sqlite_storage_test)
