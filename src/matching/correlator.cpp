@@ -116,9 +116,9 @@ detail::ScanTerm PointPoint(const Eigen::Vector2d& p, const Eigen::Vector2d& q, 
   return t;
 }
 
-class Problem {
+class Associator {
  public:
-  Problem(const NavMap& map, const CorrelatorParams& params, const std::vector<ScanPoint>& points,
+  Associator(const NavMap& map, const CorrelatorParams& params, const std::vector<ScanPoint>& points,
           const std::vector<Segment>& segments)
       : map_(map),
         params_(params),
@@ -221,7 +221,7 @@ class Problem {
   // change during a match and the gate only shrinks, so a list found for a larger gate still
   // holds every candidate, in the same (ascending) order.
   const std::vector<int>& CandidatesNear(const Eigen::Vector2d& p, double gate) const {
-    constexpr double kCell = 0.5;
+    const double kCell = params_.candidate_cell_m;
     const long long cx = static_cast<long long>(std::floor(p.x() / kCell));
     const long long cy = static_cast<long long>(std::floor(p.y() / kCell));
     const long long key = cx * 73856093LL ^ cy * 19349663LL;
@@ -317,7 +317,7 @@ struct RoundOutcome {
 // residual block (robust per residual); the prior is a second block. Ceres only ever sees a pose
 // within limits, bounded terms and a finite prior, so that its first evaluation is finite:
 // a failed one would be printed (trust_region_minimizer.cc logs it whatever logging_type says).
-static RoundOutcome SolveRound(const Problem& assoc, const CorrelatorParams& params,
+static RoundOutcome SolveRound(const Associator& assoc, const CorrelatorParams& params,
                                const PosePrior* prior, double gate, bool information,
                                double* pose) {
   RoundOutcome out;
@@ -385,7 +385,7 @@ static detail::Observability ObserveTerms(const RoundOutcome& last, const Correl
 // the pose keeps the prediction and its uncertainty, however many inliers there are; only the
 // observed part of the correction is judged against the prior.
 static MatchResult Finish(const RoundOutcome& last, const Pose2& solved, const PosePrior& prior,
-                          bool use_prior, bool prior_in_solve, const Problem& assoc,
+                          bool use_prior, bool prior_in_solve, const Associator& assoc,
                           const CorrelatorParams& params, MatchResult result) {
   const detail::Observability seen = ObserveTerms(last, params);
   const Pose2 T = detail::Remap(solved, prior.T_map_sensor, seen);
@@ -434,7 +434,7 @@ static MatchResult Finish(const RoundOutcome& last, const Pose2& solved, const P
 
 // Association + solve rounds from `pose` (in place); the gate shrinks over `gate_rounds`,
 // starting at round `first_round` of that schedule.
-static RoundOutcome Rounds(const Problem& assoc, const CorrelatorParams& params,
+static RoundOutcome Rounds(const Associator& assoc, const CorrelatorParams& params,
                            const PosePrior* prior, int first_round, double* pose, int& iterations,
                            int& rejected) {
   RoundOutcome last;
@@ -450,7 +450,7 @@ static RoundOutcome Rounds(const Problem& assoc, const CorrelatorParams& params,
     rejected += last.rejected;
     const Pose2 step = before.Between(Pose2(pose[0], pose[1], pose[2]));
     if (round > first_round && gate <= params.final_gate_m * 1.0001 &&
-        step.translation().norm() < 5e-4 && std::abs(step.theta()) < 5e-5) {
+        step.translation().norm() < params.stop_step_m && std::abs(step.theta()) < params.stop_step_rad) {
       break;
     }
   }
@@ -490,7 +490,7 @@ MatchResult Correlator::MatchFrom(const NavMap& map, const Scan& scan,
   const Scan& safe = ConsistentScan(scan, checked, sanitized);
   const std::vector<ScanPoint> points = CollectPoints(safe, segments, params_.point_stride);
   result.scan_points = static_cast<int>(points.size());
-  const Problem assoc(map, params_, points, segments);
+  const Associator assoc(map, params_, points, segments);
   RoundOutcome last = Rounds(assoc, params_, use_prior ? &prior : nullptr, 0, pose,
                              result.iterations, result.rejected_values);
   MatchResult with_prior = Finish(last, Pose2(pose[0], pose[1], pose[2]), prior, use_prior,

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "navmap/error.hpp"
+#include "navmap/limits.hpp"
 #include "navmap/geometry/pose2.hpp"
 #include "navmap/map/nav_map.hpp"
 #include "navmap/params/table.hpp"
@@ -40,6 +41,13 @@ struct CorrelatorParams {
   double final_gate_m = 0.15;        ///< association radius of the last rounds [m], in (0, initial]
   int rounds = 12;                   ///< at most this many association + solve rounds, >= 1
   int gate_rounds = 3;               ///< rounds over which the gate shrinks to final, >= 1
+  /// Rounds stop early when a round at the final gate moves the pose by less than this [m], > 0.
+  double stop_step_m = 5e-4;
+  double stop_step_rad = 5e-5;       ///< ... and by less than this in heading [rad], > 0
+  /// Cell of the association's cache of map segments near each scan point [m], in
+  /// [limits::kMinIndexCellM, 1e6): each cell's candidates are looked up once per match (the
+  /// exact distance is checked per point).
+  double candidate_cell_m = 0.5;
   int max_iterations = 10;           ///< Ceres iterations per round, >= 1
   double max_normal_angle_rad = 0.35;  ///< normal gate (about 20 deg), (0, pi]
   double point_sigma_m = 0.03;       ///< 1-sigma of a scan term [m], > 0
@@ -76,6 +84,13 @@ struct params::Table<CorrelatorParams> {
                      "at most this many association + solve rounds"),
       params::Number("gate_rounds", &C::gate_rounds, "count", R::Ge(1),
                      "rounds over which the gate shrinks to final_gate_m"),
+      params::Number("stop_step_m", &C::stop_step_m, "m", R::Gt(0),
+                     "rounds stop when one at the final gate moves the pose less than this"),
+      params::Number("stop_step_rad", &C::stop_step_rad, "rad", R::Gt(0),
+                     "... and less than this in heading"),
+      params::Number("candidate_cell_m", &C::candidate_cell_m, "m",
+                     R::Ge(limits::kMinIndexCellM).Lt(1e6, "1e6"),
+                     "cell of the association's cache of nearby map segments"),
       params::Number("max_iterations", &C::max_iterations, "count", R::Ge(1),
                      "Ceres iterations per round"),
       params::Number("max_normal_angle_rad", &C::max_normal_angle_rad, "rad",
