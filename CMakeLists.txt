@@ -68,6 +68,14 @@ add_library(navmap
   src/matching/correlator.cpp
   src/matching/incremental_mapper.cpp
   src/map/nav_map.cpp
+  src/map/merge.cpp
+  src/map/corners.cpp
+  src/map/evidence.cpp
+  src/map/visibility.cpp
+  src/map/json.cpp
+  src/map/json_reader.cpp
+  src/map/map_json.cpp
+  src/map/map_json_read.cpp
   src/map/map_io.cpp
   src/params/config.cpp
   src/live/cola_parser.cpp

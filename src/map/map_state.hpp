@@ -8,15 +8,15 @@
 #include <unordered_map>
 #include <vector>
 
-#include "fit_moments.hpp"
 #include "grid.hpp"
+#include "navmap/geometry/line_fit.hpp"
 #include "navmap/map/nav_map.hpp"
 
 namespace navmap::map_detail {
 
 /// What a map segment is refitted from, parallel to MapState::segments.
 struct SegmentState {
-  FitMoments moments;    ///< every point merged into the segment, map frame
+  LineMoments moments;   ///< every point merged into the segment, map frame
   float sigma_m = 0.0f;  ///< range noise of the sensors that saw it (the largest)
   EndpointKind seen_start = EndpointKind::kUnknown;  ///< label from the scans (no corners)
   EndpointKind seen_end = EndpointKind::kUnknown;

@@ -1,6 +1,7 @@
-// The incremental polygonal navigation map (paper sections 6-7). The steps live in the private
-// headers next to this file: observation.hpp (a scan segment placed in the map, end labels),
-// merge.hpp (gates, refit, fusion), corners.hpp (polygons), point_map.hpp, visibility.hpp.
+// The incremental polygonal navigation map (paper sections 6-7). The steps live in the files
+// next to this one: observation.hpp (a scan segment placed in the map, end labels), merge.cpp
+// (gates, refit, fusion), corners.cpp (polygons), evidence.cpp (negative evidence),
+// point_map.hpp, visibility.cpp.
 #include "navmap/map/nav_map.hpp"
 
 #include <algorithm>

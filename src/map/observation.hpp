@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-#include "fit_moments.hpp"
+#include "navmap/geometry/line_fit.hpp"
 #include "navmap/geometry/pose2.hpp"
 #include "navmap/limits.hpp"
 #include "navmap/map/nav_map.hpp"
@@ -22,7 +22,7 @@ namespace navmap::map_detail {
 
 struct Observation {
   Segment segment;     ///< map frame, start -> end along the normal turned +90 deg
-  FitMoments moments;  ///< of its points, map frame
+  LineMoments moments;  ///< of its points, map frame
   EndpointKind start_kind = EndpointKind::kUnknown;
   EndpointKind end_kind = EndpointKind::kUnknown;
   float sigma_m = 0.0f;    ///< range noise of the sensor
@@ -35,8 +35,9 @@ inline double SensorSigma(const Scan& scan) {
   return std::isfinite(sigma_m) && sigma_m > 0.0 ? sigma_m : 0.0;
 }
 
-/// A valid beam with an angle within two turns and a range within limits::kMaxRangeM, whatever the status
-/// says: a scan built by a caller may claim more (the map's work is bounded by these limits).
+/// A valid beam with an angle within two turns and a range within limits::kMaxRangeM, whatever
+/// the status says: a scan built by a caller may claim more (the map's work is bounded by these
+/// limits).
 inline bool BeamValid(const Scan& scan, std::size_t i) {
   if (i >= scan.ranges_m.size() || i >= scan.angles_rad.size()) return false;
   const bool valid = scan.status.size() == scan.ranges_m.size()
@@ -113,7 +114,7 @@ inline bool WithinLimits(const Pose2& T) { return Scan::PoseWithinLimits(T); }
 
 /// The moments of the valid beams first..last of `scan`, in the map frame; when the beams do not
 /// index the scan (segments from elsewhere), of num_points points spread evenly over `placed`.
-inline FitMoments ObservationMoments(const Segment& s, const Scan& scan, const Pose2& T_map_sensor,
+inline LineMoments ObservationMoments(const Segment& s, const Scan& scan, const Pose2& T_map_sensor,
                                      const Segment& placed) {
   std::vector<Eigen::Vector2d> pts;
   if (s.first_beam >= 0 && s.first_beam <= s.last_beam &&
@@ -131,7 +132,7 @@ inline FitMoments ObservationMoments(const Segment& s, const Scan& scan, const P
       pts.push_back(placed.start + f * (placed.end - placed.start));
     }
   }
-  return FitMoments::Of(pts.data(), static_cast<long>(pts.size()));
+  return LineMoments::Of(pts.data(), static_cast<long>(pts.size()));
 }
 
 /// A scan segment placed in the map, or nothing for non-finite or zero-length input.

@@ -68,8 +68,8 @@ inline Line Canonical(Line line) {
 /// normal keeps the side of `hint` (the side the wall was seen from). The endpoints are left
 /// to SetExtent.
 inline void SetLine(MapSegment& ms, const SegmentState& st, const Line& hint) {
-  const LineMoments lm = st.moments.ToLineMoments();
-  const bool degenerate = lm.count() < 2 || st.moments.sxx + st.moments.syy <= 0.0;
+  const LineMoments& lm = st.moments;
+  const bool degenerate = lm.count() < 2 || lm.sxx() + lm.syy() <= 0.0;
   Line line = degenerate ? hint : lm.Fit();
   if (line.normal().dot(hint.normal()) < 0.0) line = line.Flipped();
   Segment& s = ms.segment;

@@ -7,207 +7,37 @@
 // for scans that see a part of the world not yet seen free (AddsFreeSpace).
 
 #include <Eigen/Core>
-#include <algorithm>
-#include <array>
-#include <cmath>
-#include <utility>
 #include <vector>
 
 #include "map_state.hpp"
-#include "observation.hpp"
+#include "navmap/geometry/pose2.hpp"
+#include "navmap/scan/scan.hpp"
 
 namespace navmap::map_detail {
 
-/// Free range along beam i.
-/// Free range along beam i, at most limits::kMaxRangeM (so is the polygon's extent).
-inline double FreeRange(const Scan& scan, std::size_t i, const MapParams& p) {
-  if (BeamValid(scan, i)) return std::max(0.0, scan.ranges_m[i] - 2.0 * SensorSigma(scan));
-  if (StatusOf(scan, i) == BeamStatus::kBelowMin) return 0.0;
-  return std::min(p.no_return_free_m, limits::kMaxRangeM);
-}
-
 /// The visibility polygon of `scan` in the sensor frame: the scanner (unless the beams go all
 /// round) and the free end of every beam, in beam order.
-inline std::vector<Eigen::Vector2d> ScanPolygon(const Scan& scan, const MapParams& p) {
-  const std::size_t n = std::min(scan.ranges_m.size(), scan.angles_rad.size());
-  std::vector<Eigen::Vector2d> poly;
-  if (n < 2) return poly;
-  if (!FullCircle(scan)) poly.emplace_back(0.0, 0.0);
-  for (std::size_t i = 0; i < n; ++i) {
-    const double r = FreeRange(scan, i, p), a = scan.angles_rad[i];
-    if (std::isfinite(r) && std::isfinite(a)) poly.emplace_back(r * std::cos(a), r * std::sin(a));
-  }
-  return poly;
-}
-
-inline double DistanceToChord(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
-                              const Eigen::Vector2d& b) {
-  const Eigen::Vector2d d = b - a;
-  const double len = d.norm();
-  if (len < 1e-12) return (p - a).norm();
-  return std::abs(d.x() * (p.y() - a.y()) - d.y() * (p.x() - a.x())) / len;
-}
+std::vector<Eigen::Vector2d> ScanPolygon(const Scan& scan, const MapParams& p);
 
 /// Douglas-Peucker simplification of a closed ring (explicit stack); keeps vertex 0.
-inline std::vector<Eigen::Vector2d> SimplifyRing(const std::vector<Eigen::Vector2d>& ring,
-                                                 double tol_m) {
-  const std::size_t n = ring.size();
-  if (n < 4) return ring;
-  std::vector<bool> keep(n + 1, false);
-  keep[0] = keep[n] = true;
-  const auto at = [&](std::size_t i) -> const Eigen::Vector2d& { return ring[i % n]; };
-  std::vector<std::pair<std::size_t, std::size_t>> stack{{0, n}};
-  while (!stack.empty()) {
-    const auto [i, j] = stack.back();
-    stack.pop_back();
-    double worst = -1.0;
-    std::size_t k_worst = i;
-    for (std::size_t k = i + 1; k < j; ++k) {
-      const double d = DistanceToChord(at(k), at(i), at(j));
-      if (d > worst) {
-        worst = d;
-        k_worst = k;
-      }
-    }
-    if (worst > tol_m) {
-      keep[k_worst] = true;
-      stack.emplace_back(i, k_worst);
-      stack.emplace_back(k_worst, j);
-    }
-  }
-  std::vector<Eigen::Vector2d> out;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (keep[i]) out.push_back(ring[i]);
-  }
-  return out;
-}
+std::vector<Eigen::Vector2d> SimplifyRing(const std::vector<Eigen::Vector2d>& ring,
+                                          double tol_m);
 
-inline double Area(const std::vector<Eigen::Vector2d>& poly) {
-  double twice = 0.0;
-  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
-    twice += poly[j].x() * poly[i].y() - poly[i].x() * poly[j].y();
-  }
-  return 0.5 * std::abs(twice);
-}
-
-/// Even-odd test against a stored polygon.
-inline bool Inside(const StoredPolygon& poly, const Eigen::Vector2d& p) {
-  if (p.x() < poly.lo[0] || p.y() < poly.lo[1] || p.x() > poly.hi[0] || p.y() > poly.hi[1]) {
-    return false;
-  }
-  bool inside = false;
-  const auto& v = poly.vertices;
-  for (std::size_t i = 0, j = v.size() - 1; i < v.size(); j = i++) {
-    const double xi = v[i][0], yi = v[i][1], xj = v[j][0], yj = v[j][1];
-    if ((yi > p.y()) != (yj > p.y()) && p.x() < (xj - xi) * (p.y() - yi) / (yj - yi) + xi) {
-      inside = !inside;
-    }
-  }
-  return inside;
-}
-
-/// In the polygon index, marks a cell that lies wholly inside some stored polygon.
-inline constexpr int kInteriorCell = -1;
+/// The area of a simple polygon (shoelace formula), >= 0 whatever its orientation.
+double Area(const std::vector<Eigen::Vector2d>& poly);
 
 /// Inside some stored visibility polygon (grid hash candidates only).
-inline bool SeenFree(const MapState& map, const Eigen::Vector2d& p) {
-  const std::vector<int>* ids = map.polygon_index.Find(CellOf(p, map.params.cell_size_m));
-  if (ids == nullptr) return false;
-  if (std::find(ids->begin(), ids->end(), kInteriorCell) != ids->end()) return true;
-  // The newest polygons first: they were taken nearest to where the robot is now.
-  return std::any_of(ids->rbegin(), ids->rend(), [&](int id) {
-    return id != kInteriorCell && Inside(map.polygons[static_cast<std::size_t>(id)], p);
-  });
-}
+bool SeenFree(const MapState& map, const Eigen::Vector2d& p);
 
 /// Registers polygon `id` in the cells it overlaps (those wholly inside also get the mark).
-inline void IndexPolygon(MapState& map, int id) {
-  ForEachCellOfPolygon(map.polygons[static_cast<std::size_t>(id)].vertices, map.params.cell_size_m,
-                       [&](Cell c, bool interior) {
-                         map.polygon_index.Add(c, id);
-                         if (interior) map.polygon_index.Add(c, kInteriorCell);
-                       });
-}
-
-/// A stored polygon from map-frame vertices.
-inline StoredPolygon Compact(const std::vector<Eigen::Vector2d>& poly, const Pose2& T) {
-  StoredPolygon out;
-  out.pose = {static_cast<float>(T.x()), static_cast<float>(T.y()), static_cast<float>(T.theta())};
-  out.vertices.reserve(poly.size());
-  for (const auto& v : poly)
-    out.vertices.push_back({static_cast<float>(v.x()), static_cast<float>(v.y())});
-  out.lo = out.hi = out.vertices.front();
-  for (const auto& v : out.vertices) {
-    out.lo = {std::min(out.lo[0], v[0]), std::min(out.lo[1], v[1])};
-    out.hi = {std::max(out.hi[0], v[0]), std::max(out.hi[1], v[1])};
-  }
-  return out;
-}
-
-/// True when a stored polygon was taken near T (within the distance and angle gates).
-inline bool NearStoredPose(const MapState& map, const Pose2& T) {
-  const std::vector<int>* ids =
-      map.polygon_index.Find(CellOf(T.translation(), map.params.cell_size_m));
-  if (ids == nullptr) return false;
-  return std::any_of(ids->begin(), ids->end(), [&](int id) {
-    if (id == kInteriorCell) return false;
-    const auto& pose = map.polygons[static_cast<std::size_t>(id)].pose;
-    const double d = std::hypot(T.x() - pose[0], T.y() - pose[1]);
-    const double turn = std::abs(WrapAngle(T.theta() - pose[2]));
-    return d < map.params.visibility_min_distance_m && turn < map.params.visibility_min_angle_rad;
-  });
-}
-
-/// Whether at least `min_fraction` of the sample points of the scan's free area (at 20, 55 and
-/// 90 % of the free range of every fourth beam) are not yet covered by a stored polygon. Stops
-/// as soon as the answer is known.
-inline bool EnoughNewFreeSpace(const MapState& map, const Scan& scan, const Pose2& T,
-                               double min_fraction) {
-  constexpr double kFractions[] = {0.2, 0.55, 0.9};
-  constexpr std::size_t kStride = 4;
-  const std::size_t n = std::min(scan.ranges_m.size(), scan.angles_rad.size());
-  long total = 0;
-  for (std::size_t i = 0; i < n; i += kStride) {
-    const double r = FreeRange(scan, i, map.params);
-    if (r > 0.0 && std::isfinite(r) && std::isfinite(scan.angles_rad[i])) total += 3;
-  }
-  if (total == 0) return false;
-  const long needed = std::max(1L, static_cast<long>(std::ceil(min_fraction * static_cast<double>(total))));
-  long uncovered = 0, seen = 0;
-  for (std::size_t i = 0; i < n; i += kStride) {
-    const double r = FreeRange(scan, i, map.params), a = scan.angles_rad[i];
-    if (!(r > 0.0) || !std::isfinite(r) || !std::isfinite(a)) continue;
-    const Eigen::Vector2d dir(std::cos(a), std::sin(a));
-    for (const double f : kFractions) {
-      ++seen;
-      if (!SeenFree(map, T * Eigen::Vector2d(f * r * dir))) ++uncovered;
-      if (uncovered >= needed) return true;
-      if (uncovered + (total - seen) < needed) return false;
-    }
-  }
-  return false;
-}
+void IndexPolygon(MapState& map, int id);
 
 /// Whether the scan's visibility polygon adds to what is known free: always when its own
 /// position is not yet free; never when a stored one was taken nearby (pose gates); else when
 /// enough of its sample points are new.
-inline bool AddsFreeSpace(const MapState& map, const Scan& scan, const Pose2& T) {
-  if (map.polygons.empty() || !SeenFree(map, T.translation())) return true;
-  if (NearStoredPose(map, T)) return false;
-  return EnoughNewFreeSpace(map, scan, T, map.params.visibility_min_new_fraction);
-}
+bool AddsFreeSpace(const MapState& map, const Scan& scan, const Pose2& T);
 
 /// Stores the scan's visibility polygon if it adds to what is known free; true if stored.
-inline bool MaybeStoreVisibility(MapState& map, const Scan& scan, const Pose2& T_map_sensor) {
-  if (!AddsFreeSpace(map, scan, T_map_sensor)) return false;
-  std::vector<Eigen::Vector2d> poly = ScanPolygon(scan, map.params);
-  if (poly.size() < 3) return false;
-  for (auto& v : poly) v = T_map_sensor * v;
-  poly = SimplifyRing(poly, map.params.visibility_tolerance_m);
-  if (poly.size() < 3 || Area(poly) < 1e-3) return false;
-  map.polygons.push_back(Compact(poly, T_map_sensor));
-  IndexPolygon(map, static_cast<int>(map.polygons.size()) - 1);
-  return true;
-}
+bool MaybeStoreVisibility(MapState& map, const Scan& scan, const Pose2& T_map_sensor);
 
 }  // namespace navmap::map_detail

@@ -70,6 +70,21 @@ class LineMoments {
     return m;
   }
 
+  /// Moments from their centroid and centred sums, as centroid(), sxx(), syy() and sxy() give
+  /// them: a stored state comes back exactly (no arithmetic). n <= 0 gives no points.
+  static LineMoments FromCentredSums(long n, const Eigen::Vector2d& centroid, double sxx,
+                                     double syy, double sxy) {
+    LineMoments m;
+    if (n <= 0) return m;
+    m.n_ = n;
+    m.mean_x_ = centroid.x();
+    m.mean_y_ = centroid.y();
+    m.sxx_ = sxx;
+    m.syy_ = syy;
+    m.sxy_ = sxy;
+    return m;
+  }
+
   void Add(const Eigen::Vector2d& p) {
     ++n_;
     const double dx = p.x() - mean_x_;
@@ -121,6 +136,11 @@ class LineMoments {
 
   [[nodiscard]] long count() const { return n_; }
   [[nodiscard]] Eigen::Vector2d centroid() const { return {mean_x_, mean_y_}; }
+  /// The centred sums of the points: sum of (x - x_c)^2, of (y - y_c)^2 and of
+  /// (x - x_c)(y - y_c), (x_c, y_c) the centroid. The first two are >= 0.
+  [[nodiscard]] double sxx() const { return sxx_; }
+  [[nodiscard]] double syy() const { return syy_; }
+  [[nodiscard]] double sxy() const { return sxy_; }
 
   /// The total-least-squares line (needs count() >= 2 and points not all equal), with its
   /// normal facing away from the origin of the points' frame. The normal is the minor
