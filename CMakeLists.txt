@@ -62,6 +62,8 @@ add_library(navmap
   src/io/bag/ros2_metadata.cpp
   src/io/bag/ros2_bag.cpp
   src/sim/simulator.cpp
+  src/sim/world.cpp
+  src/eval/trajectory.cpp
   src/eval/relations.cpp
   src/eval/odometry_noise.cpp
   src/eval/reference_relations.cpp
@@ -77,6 +79,7 @@ add_library(navmap
   src/map/map_json.cpp
   src/map/map_json_read.cpp
   src/map/map_io.cpp
+  src/io/svg.cpp
   src/params/config.cpp
   src/live/cola_parser.cpp
   src/live/cola_encoder.cpp

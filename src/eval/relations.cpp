@@ -19,6 +19,8 @@
 #include <system_error>
 #include <vector>
 
+#include "text_lines.hpp"
+
 namespace navmap::eval {
 namespace {
 
