@@ -62,6 +62,8 @@ add_library(navmap
   src/io/bag/ros2_metadata.cpp
   src/io/bag/ros2_bag.cpp
   src/sim/simulator.cpp
+  src/sim/world.cpp
+  src/eval/trajectory.cpp
   src/eval/relations.cpp
   src/eval/odometry_noise.cpp
   src/eval/reference_relations.cpp
@@ -69,7 +71,16 @@ add_library(navmap
   src/matching/correlator.cpp
   src/matching/incremental_mapper.cpp
   src/map/nav_map.cpp
+  src/map/merge.cpp
+  src/map/corners.cpp
+  src/map/evidence.cpp
+  src/map/visibility.cpp
+  src/map/json.cpp
+  src/map/json_reader.cpp
+  src/map/map_json.cpp
+  src/map/map_json_read.cpp
   src/map/map_io.cpp
+  src/io/svg.cpp
   src/params/config.cpp
   src/live/cola_parser.cpp
   src/live/cola_encoder.cpp
