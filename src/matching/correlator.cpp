@@ -11,9 +11,11 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <unordered_map>
 
 #include "cost_functions.hpp"
+#include "navmap/geometry/line_fit.hpp"
 #include "navmap/limits.hpp"
 #include "observability.hpp"
 #include "navmap/segmentation/params.hpp"
@@ -119,11 +121,12 @@ detail::ScanTerm PointPoint(const Eigen::Vector2d& p, const Eigen::Vector2d& q, 
 class Associator {
  public:
   Associator(const NavMap& map, const CorrelatorParams& params, const std::vector<ScanPoint>& points,
-          const std::vector<Segment>& segments)
+             const std::vector<Segment>& segments, bool map_points)
       : map_(map),
         params_(params),
         points_(points),
         segments_(segments),
+        map_points_(map_points),
         cos_max_normal_angle_(std::cos(params.max_normal_angle_rad)) {}
 
   // Builds the terms of one round at the current pose.
@@ -141,7 +144,11 @@ class Associator {
 
   // Distance of term t at pose T (for the inlier count).
   double Distance(const Pose2& T, const Term& t) const {
-    if (t.map_segment < 0) return (T * t.p - t.q).norm();
+    if (t.term.kind == detail::ScanTerm::kPointPoint) return (T * t.p - t.q).norm();
+    if (t.map_segment < 0) {  // a local line of the map's points
+      const Eigen::Vector2d q = T * t.p;
+      return std::abs(t.term.a * q.x() + t.term.b * q.y() + t.term.c);
+    }
     assert(static_cast<std::size_t>(t.map_segment) < map_.segments().size());
     const Line& l = map_.segments()[static_cast<std::size_t>(t.map_segment)].segment.line;
     if (params_.matcher == Matcher::kSegmentSegment) {
@@ -181,9 +188,42 @@ class Associator {
         best = id;
       }
     }
-    if (best < 0) return;
+    if (best < 0) {
+      // Only points on no scan segment: a point of a scan line that matched no map line is a
+      // wall not mapped yet, or one seen from its other side (the visibility gate).
+      if (map_points_ && sp.normal.squaredNorm() == 0.0) AssociateMapPoints(sp, p_map, gate, terms);
+      return;
+    }
     const Line& l = map_.segments()[static_cast<std::size_t>(best)].segment.line;
     terms.push_back({PointLine(sp.p, l, inv_sigma), sp.p, sp.p, best, Eigen::Vector2d::Zero(), 1.0});
+  }
+
+  // A scan point on no scan segment and no map line (a trunk, a pole, clutter, a curved wall)
+  // against the map's points: a point-to-line term when the map's points within local_line_radius_m of the nearest
+  // one lie along a line (at least 3, their RMS distance to it at most kLineLike of their
+  // spread), else point-to-point with the nearest. Each is weighted by the scan term's sigma and
+  // the map point's quantisation to its cell (uniform: cell / sqrt(12) per axis).
+  void AssociateMapPoints(const ScanPoint& sp, const Eigen::Vector2d& p_map, double gate,
+                          std::vector<Term>& terms) const {
+    const std::optional<Eigen::Vector2d> q = map_.NearestPoint(p_map, gate);
+    if (!q) return;
+    const double cell_m = map_.params().point_cell_m;
+    const double inv_sigma = 1.0 / std::hypot(params_.point_sigma_m, cell_m / std::sqrt(12.0));
+    map_.PointsNear(*q, params_.local_line_radius_m, near_points_);
+    if (near_points_.size() >= 3) {
+      constexpr double kLineLike = 0.25;
+      const auto n = static_cast<long>(near_points_.size());
+      const LineMoments m = LineMoments::Of(near_points_.data(), n);
+      const Line l = m.Fit();
+      const double spread2 = (m.sxx() + m.syy()) / static_cast<double>(n);
+      const double residual2 = m.SquaredResidualSum(l) / static_cast<double>(n);
+      if (residual2 <= kLineLike * kLineLike * spread2) {
+        terms.push_back({PointLine(sp.p, l, inv_sigma), sp.p, sp.p, -1, *q, 1.0});
+        return;
+      }
+    }
+    terms.push_back({PointPoint(sp.p, *q, inv_sigma), sp.p, sp.p,
+                     -1, *q, 1.0});
   }
 
   // A scan segment matches every visible map segment of similar direction that it overlaps
@@ -215,6 +255,7 @@ class Associator {
   const CorrelatorParams& params_;
   const std::vector<ScanPoint>& points_;
   const std::vector<Segment>& segments_;
+  const bool map_points_;  ///< points on no line are matched to the map's points
   const double cos_max_normal_angle_;
   // Map segments near the cell of p: every segment within `gate` of any point of the cell (the
   // exact distance is checked per point). Queried once per cell and match: the map does not
@@ -246,6 +287,7 @@ class Associator {
     std::vector<int> ids;
   };
   mutable std::vector<int> near_;
+  mutable std::vector<Eigen::Vector2d> near_points_;
   mutable std::unordered_map<long long, CachedCell> cell_cache_;
 };
 
@@ -369,14 +411,14 @@ static RoundOutcome SolveRound(const Associator& assoc, const CorrelatorParams& 
 // What the scan terms of the last round observe (observability.hpp): their information in
 // commensurate units, from the matched points and their RMS range.
 static detail::Observability ObserveTerms(const RoundOutcome& last, const CorrelatorParams& params) {
-  double matched = 0.0, range2 = 0.0;
+  double matched = 0.0, weighted = 0.0, range2 = 0.0;
   for (const Term& t : last.terms) {
     matched += t.points;
+    // A point-point term constrains both directions: half its information per direction.
+    weighted += t.points * (t.term.kind == detail::ScanTerm::kPointPoint ? 2.0 : 1.0);
     range2 += t.points * (0.5 * (t.p + t.p2)).squaredNorm();
   }
-  // A point-point term constrains both directions: half its information per direction.
-  const double per_term = params.matcher == Matcher::kPointPoint ? 2.0 : 1.0;
-  return detail::Observe(last.scan_information, matched * per_term,
+  return detail::Observe(last.scan_information, weighted,
                          matched > 0.0 ? std::sqrt(range2 / matched) : 0.0,
                          params.min_observed_points);
 }
@@ -457,6 +499,33 @@ static RoundOutcome Rounds(const Associator& assoc, const CorrelatorParams& para
   return last;
 }
 
+// The rounds of one association from `start`, with the prior, then, when the prior rejects the
+// match, on the scan alone from where they ended: a strong scan match wins over the odometry.
+static MatchResult Solve(const Associator& assoc, const CorrelatorParams& params,
+                         const PosePrior& prior, bool use_prior, const Pose2& start,
+                         MatchResult result) {
+  double pose[3] = {start.x(), start.y(), start.theta()};
+  RoundOutcome last = Rounds(assoc, params, use_prior ? &prior : nullptr, 0, pose,
+                             result.iterations, result.rejected_values);
+  MatchResult with_prior = Finish(last, Pose2(pose[0], pose[1], pose[2]), prior, use_prior,
+                                  use_prior, assoc, params, result);
+  if (with_prior.status != MatchStatus::kRejectedByPrior || result.scan_points == 0) {
+    return with_prior;
+  }
+  // The odometry disagrees (slip, a frozen or jumping odometer).
+  last = Rounds(assoc, params, nullptr, params.gate_rounds - 1, pose, with_prior.iterations,
+                with_prior.rejected_values);
+  MatchResult scan_only = Finish(last, Pose2(pose[0], pose[1], pose[2]), prior, false, false,
+                                 assoc, params, with_prior);
+  if (scan_only.usable() && scan_only.inlier_fraction() >= params.strong_match_fraction) {
+    scan_only.message = "odometry disagrees by " + std::to_string(scan_only.prior_mahalanobis) +
+                        " sigmas; the scan match (" + std::to_string(scan_only.inliers) +
+                        " inliers) is kept";
+    return scan_only;
+  }
+  return with_prior;
+}
+
 MatchResult Correlator::Match(const NavMap& map, const Scan& scan,
                               const std::vector<Segment>& segments, const PosePrior& prior,
                               bool use_prior) const {
@@ -490,25 +559,25 @@ MatchResult Correlator::MatchFrom(const NavMap& map, const Scan& scan,
   const Scan& safe = ConsistentScan(scan, checked, sanitized);
   const std::vector<ScanPoint> points = CollectPoints(safe, segments, params_.point_stride);
   result.scan_points = static_cast<int>(points.size());
-  const Associator assoc(map, params_, points, segments);
-  RoundOutcome last = Rounds(assoc, params_, use_prior ? &prior : nullptr, 0, pose,
-                             result.iterations, result.rejected_values);
-  MatchResult with_prior = Finish(last, Pose2(pose[0], pose[1], pose[2]), prior, use_prior,
-                                  use_prior, assoc, params_, result);
-  if (with_prior.status != MatchStatus::kRejectedByPrior || points.empty()) return with_prior;
-  // The odometry disagrees (slip, a frozen or jumping odometer). Solve on the scan alone from
-  // where the joint solve ended; a strong scan match wins over the odometry.
-  last = Rounds(assoc, params_, nullptr, params_.gate_rounds - 1, pose, with_prior.iterations,
-                with_prior.rejected_values);
-  MatchResult scan_only = Finish(last, Pose2(pose[0], pose[1], pose[2]), prior, false, false,
-                                 assoc, params_, with_prior);
-  if (scan_only.usable() && scan_only.inlier_fraction() >= params_.strong_match_fraction) {
-    scan_only.message = "odometry disagrees by " + std::to_string(scan_only.prior_mahalanobis) +
-                        " sigmas; the scan match (" + std::to_string(scan_only.inliers) +
-                        " inliers) is kept";
-    return scan_only;
+  const MatchResult lines = Solve(Associator(map, params_, points, segments, false), params_,
+                                  prior, use_prior, T_map_sensor_start, result);
+  if (!params_.point_terms || params_.matcher != Matcher::kSegmentPoint ||
+      lines.status != MatchStatus::kTooFewMatches) {
+    return lines;
   }
-  return with_prior;
+  // Too few scan points lie on map lines (a sparse scene: trunks, poles, far buildings): the
+  // points on no line join the same problem, and that match is kept when it is usable and
+  // observes more directions, or has more inliers. (Not for a degenerate match: in a corridor
+  // the few points off the walls would decide the axis, which the walls leave to the prior.)
+  MatchResult all = Solve(Associator(map, params_, points, segments, true), params_, prior,
+                          use_prior, T_map_sensor_start, result);
+  all.iterations += lines.iterations;
+  all.rejected_values += lines.rejected_values;
+  const bool better = all.usable() && (!lines.usable() ||
+                                       all.observed_directions > lines.observed_directions ||
+                                       (all.observed_directions == lines.observed_directions &&
+                                        all.inliers > lines.inliers));
+  return better ? all : lines;
 }
 
 }  // namespace navmap

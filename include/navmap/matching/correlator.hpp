@@ -53,6 +53,13 @@ struct CorrelatorParams {
   double point_sigma_m = 0.03;       ///< 1-sigma of a scan term [m], > 0
   double huber_sigmas = 2.0;         ///< Huber loss threshold in sigmas, > 0
   int point_stride = 1;              ///< use every n-th valid beam (segment-point, point-point), >= 1
+  /// Segment-point: when too few scan points match map lines (kTooFewMatches), the scan points on
+  /// no scan segment are matched to the map's points too (a local line of them, or the nearest
+  /// one) in a second solve, so that trunks, poles, clutter and curved walls count.
+  bool point_terms = true;
+  /// Radius of the map's points that make a local line for such a point [m], > 0: five of the
+  /// map's 5 cm point cells either side.
+  double local_line_radius_m = 0.25;
   int min_matches = 15;              ///< fewer inlier points: status kTooFewMatches, >= 1
   /// A direction of the pose is observed by the scan when its information is at least this
   /// many scan points' worth (src/matching/observability.hpp; 1: some point lies across it);
@@ -100,6 +107,10 @@ struct params::Table<CorrelatorParams> {
                      "Huber loss threshold in sigmas"),
       params::Number("point_stride", &C::point_stride, "count", R::Ge(1),
                      "use every n-th valid beam (segment-point, point-point)"),
+      params::Flag("point_terms", &C::point_terms,
+                   "segment-point: scan points on no map line matched to the map's points"),
+      params::Number("local_line_radius_m", &C::local_line_radius_m, "m", R::Gt(0),
+                     "radius of the map's points that make a local line"),
       params::Number("min_matches", &C::min_matches, "count", R::Ge(1),
                      "fewer inlier points: too few matches"),
       params::Number("min_observed_points", &C::min_observed_points, "count", R::Gt(0),
