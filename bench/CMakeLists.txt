@@ -25,3 +25,7 @@ target_include_directories(corrupt_log PRIVATE ${PROJECT_SOURCE_DIR}/apps)
 # Reading speed of logs and bags through OpenLog (bench/make_long_bag.py makes the bags).
 add_executable(bag_read bag_read.cpp)
 target_link_libraries(bag_read PRIVATE navmap::navmap navmap_warnings)
+
+# IncrementalMapper on simulated worlds with exact truth: relations error against odometry's.
+add_executable(sim_mapping sim_mapping.cpp)
+target_link_libraries(sim_mapping PRIVATE navmap::navmap navmap_warnings)
