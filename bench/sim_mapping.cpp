@@ -160,16 +160,23 @@ std::string MeanPair(const eval::RelationsResult& r) {
 }
 
 /// Errors of `estimate` against `truth` in the world frame, whose x is the corridor's axis:
-/// the final and the largest |along-axis| error, the largest |cross-axis| and |heading| error.
+/// the along-axis error at the far end (the truth's largest x) and at the end, the largest
+/// |along-axis|, |cross-axis| and |heading| errors.
 struct AxisErrors {
-  double final_along_m = 0.0, max_along_m = 0.0, max_cross_m = 0.0, max_heading_deg = 0.0;
+  double far_along_m = 0.0, final_along_m = 0.0;
+  double max_along_m = 0.0, max_cross_m = 0.0, max_heading_deg = 0.0;
 };
 
 AxisErrors Axis(const eval::Trajectory& estimate, const eval::Trajectory& truth) {
   AxisErrors e;
+  double far_x = -1e300;
   for (std::size_t k = 0; k < truth.size(); ++k) {
     const Pose2& a = estimate[k].T_world_robot;
     const Pose2& b = truth[k].T_world_robot;
+    if (b.x() > far_x) {
+      far_x = b.x();
+      e.far_along_m = a.x() - b.x();
+    }
     e.final_along_m = a.x() - b.x();
     e.max_along_m = std::max(e.max_along_m, std::abs(a.x() - b.x()));
     e.max_cross_m = std::max(e.max_cross_m, std::abs(a.y() - b.y()));
@@ -194,7 +201,7 @@ struct Case {
   sim::World world;
   Points waypoints;
   int max_scans = kMaxScans;
-  double target_ratio = 0.25;  // navmap's all-relations error / the odometry's, at most
+  double target_ratio = 0.25;  // navmap's all-relations error / the odometry's, at most; 0: none
   std::uint64_t seed = 1;
   bool corridor = false;
 };
@@ -212,6 +219,12 @@ std::vector<Case> Cases() {
   // Out along the axis and back, on the centre line.
   cases.push_back({"long corridor", sim::LongCorridorWorld(),
                    {{1.0, 1.2}, {39.0, 1.2}, {1.0, 1.2}}, 1000, 0.25, 3, true});
+  // Not a target world: a 100 m corridor without recesses, driven in its middle 38 m, so that
+  // the end walls stay beyond the scanner's 30 m and nothing observes the axis.
+  sim::World plain;
+  plain.AddRoom({{0.0, 0.0}, {100.0, 0.0}, {100.0, 2.4}, {0.0, 2.4}});
+  cases.push_back({"plain corridor (100 m, no recesses)", std::move(plain),
+                   {{31.0, 1.2}, {69.0, 1.2}, {31.0, 1.2}}, 1000, 0.0, 5, true});
   tour("outdoor (seed 1)", sim::OutdoorWorld(sim::OutdoorWorldParams{}, 1), 0.5, 4);
   for (std::uint64_t s = 1; s <= 4; ++s) {
     tour("random world (seed " + std::to_string(s) + ")",
@@ -263,9 +276,11 @@ void RunCase(const Case& c) {
   const Run noisy = Map(scans, corrupted);
   const Scores nav = Score(noisy.estimate, relations);
   const double ratio = nav.all.translational_m.mean / odo.all.translational_m.mean;
-  char verdict[64];
-  std::snprintf(verdict, sizeof verdict, "%s (<= %.2fx)",
-                ratio <= c.target_ratio ? "met" : "**missed**", c.target_ratio);
+  char verdict[64] = "no target";
+  if (c.target_ratio > 0.0) {
+    std::snprintf(verdict, sizeof verdict, "%s (<= %.2fx)",
+                  ratio <= c.target_ratio ? "met" : "**missed**", c.target_ratio);
+  }
   PrintRow(c.name, "corrupted", truth.size(), relations, odo, nav, noisy.median_ms, "–", verdict);
 
   const Run exact = Map(scans, truth);
@@ -281,6 +296,7 @@ void RunCase(const Case& c) {
     corridor = text;
     exact_verdict =
         e.max_along_m <= 0.001 * length_m ? "met (<= 0.1 %)" : "**missed** (<= 0.1 %)";
+    if (c.target_ratio <= 0.0) exact_verdict = "no target";
   }
   PrintRow(c.name, "exact", truth.size(), relations, Score(truth, relations), nav_exact,
            exact.median_ms, corridor, exact_verdict);
@@ -293,14 +309,15 @@ void RunCase(const Case& c) {
   const eval::Trajectory scaled = eval::CorruptOdometry(truth, biased);
   const Run run = Map(scans, scaled);
   const AxisErrors e = Axis(run.estimate, truth), o = Axis(scaled, truth);
-  char text[200];
+  char text[320];
   std::snprintf(text, sizeof text,
-                "final along-axis error: navmap %.3f m, odometry %.3f m; max cross-axis: "
-                "navmap %.3f m, odometry %.3f m; max heading: navmap %.3f deg, odometry %.3f deg",
-                e.final_along_m, o.final_along_m, e.max_cross_m, o.max_cross_m, e.max_heading_deg,
-                o.max_heading_deg);
+                "along-axis error at the far end: navmap %.3f m, odometry %.3f m (at the end: "
+                "%.3f, %.3f m); max cross-axis: navmap %.3f m, odometry %.3f m; max heading: "
+                "navmap %.3f deg, odometry %.3f deg",
+                e.far_along_m, o.far_along_m, e.final_along_m, o.final_along_m, e.max_cross_m,
+                o.max_cross_m, e.max_heading_deg, o.max_heading_deg);
   const bool follows_axis =
-      std::abs(e.final_along_m - o.final_along_m) <= 0.1 * std::abs(o.final_along_m);
+      std::abs(e.far_along_m - o.far_along_m) <= 0.1 * std::abs(o.far_along_m);
   const bool holds_scan = e.max_cross_m <= 0.05 && e.max_heading_deg <= 0.5;
   const std::string v = std::string("axis follows odometry: ") +
                         (follows_axis ? "met" : "**missed**") +
