@@ -73,6 +73,7 @@ Points RandomTour(const sim::World& world, std::uint64_t seed, int legs) {
       next[j].push_back(i);
     }
   }
+  if (nodes.empty()) throw navmap::Error("sim_mapping: no free space in the world");
   std::size_t at = 0;
   for (std::size_t i = 1; i < nodes.size(); ++i) {
     if (next[i].size() > next[at].size()) at = i;
@@ -88,6 +89,7 @@ Points RandomTour(const sim::World& world, std::uint64_t seed, int legs) {
     at = options[eval::UniformIndex(rng, options.size())];
     tour.push_back(nodes[at]);
   }
+  if (tour.size() < 2) throw navmap::Error("sim_mapping: no free path through the world");
   return tour;
 }
 
