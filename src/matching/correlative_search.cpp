@@ -112,8 +112,8 @@ void LikelihoodRaster::Splat(const std::vector<Eigen::Vector2d>& points_map, dou
     const long y0 = std::max(0L, c.y() - r), y1 = std::min(height_ - 1, c.y() + r);
     for (long y = y0; y <= y1; ++y) {
       std::uint8_t* row = &level[static_cast<std::size_t>(y * width_)];
-      const std::uint8_t* k = &kernel[static_cast<std::size_t>((y - c.y() + r) * side + r - c.x())];
-      for (long x = x0; x <= x1; ++x) row[x] = std::max(row[x], k[x]);
+      const std::uint8_t* k = &kernel[static_cast<std::size_t>((y - c.y() + r) * side)];
+      for (long x = x0; x <= x1; ++x) row[x] = std::max(row[x], k[x - c.x() + r]);
     }
   }
   levels_.push_back(std::move(level));
@@ -236,15 +236,16 @@ class BranchAndBound {
     // The heading step that moves the farthest point by one cell (Cartographer's rule), made
     // coarser when the headings' first scores alone would take more than half the work bound
     // (or more than kMaxAngles headings).
-    step_rad_ = std::acos(std::clamp(1.0 - res * res / (2.0 * r_max * r_max), -1.0, 1.0));
+    step_rad_ = std::max(1e-12, std::acos(std::clamp(1.0 - res * res / (2.0 * r_max * r_max), -1.0, 1.0)));
     const double angular = std::clamp(window.angular_rad, 0.0, 3.14159265358979323846);
     const double per_angle = std::pow(std::ceil(static_cast<double>(2 * half_cells_ + 1) /
                                                 static_cast<double>(1L << top_)), 2) *
                              static_cast<double>(std::max(1L, n_));
     const double max_angles = std::clamp(0.5 * static_cast<double>(params.max_lookups) / per_angle,
                                          1.0, static_cast<double>(kMaxAngles));
-    half_angles_ = static_cast<int>(std::ceil(angular / step_rad_));
-    if (2.0 * half_angles_ + 1.0 > max_angles) {
+    const double half = std::ceil(angular / step_rad_);  // may be huge, or inf for a far point
+    half_angles_ = static_cast<int>(std::min(half, static_cast<double>(kMaxAngles)));
+    if (!(2.0 * half + 1.0 <= max_angles)) {
       half_angles_ = static_cast<int>((max_angles - 1.0) / 2.0);
       if (half_angles_ > 0) step_rad_ = angular / half_angles_;
     }
