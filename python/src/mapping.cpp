@@ -53,6 +53,13 @@ void BindResults(py::module_& m) {
       .def_readonly("match", &StepResult::match)
       .def_readonly("inserted", &StepResult::inserted)
       .def_readonly("retried", &StepResult::retried)
+      .def_property_readonly("searched", [](const StepResult& s) { return s.search.searched; },
+                             "the prediction was uncertain and the correlative search ran")
+      .def_property_readonly("search_kept", [](const StepResult& s) { return s.search.kept; },
+                             "the match the search seeded was kept")
+      .def_property_readonly("search_score", [](const StepResult& s) { return s.search.score; },
+                             "the search's best score (0-1)")
+      .def_readonly("t_search_ms", &StepResult::t_search_ms, "of t_match_ms, the search [ms]")
       .def_readonly("segments", &StepResult::segments, "segments of the scan")
       .def_readonly("sanitized", &StepResult::sanitized)
       .def_readonly("t_segment_ms", &StepResult::t_segment_ms)

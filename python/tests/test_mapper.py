@@ -73,6 +73,8 @@ def test_step_results(mapped):
     assert step.match.inliers <= step.match.scan_points
     assert 0.0 <= step.match.inlier_fraction <= 1.0
     assert step.segments > 0 and step.t_match_ms >= 0.0
+    assert 0.0 <= step.t_search_ms <= step.t_match_ms + 1e-9
+    assert isinstance(step.searched, bool) and 0.0 <= step.search_score <= 1.0
     assert len(mapper.map) > 20
 
 
