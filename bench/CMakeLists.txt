@@ -29,3 +29,7 @@ target_link_libraries(bag_read PRIVATE navmap::navmap navmap_warnings)
 # IncrementalMapper on simulated worlds with exact truth: relations error against odometry's.
 add_executable(sim_mapping sim_mapping.cpp)
 target_link_libraries(sim_mapping PRIVATE navmap::navmap navmap_warnings)
+
+# The correlative search: raster build and branch and bound (docs/benchmarks.md).
+add_executable(search_bench search_bench.cpp)
+target_link_libraries(search_bench PRIVATE navmap::navmap navmap_warnings benchmark::benchmark)
