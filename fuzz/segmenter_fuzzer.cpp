@@ -9,14 +9,11 @@
 #include <cstring>
 #include <vector>
 
+#include "navmap/geometry/angles.hpp"
 #include "navmap/limits.hpp"
 #include "navmap/segmentation/segmenter.hpp"
 
-namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-
-}  // namespace
+using navmap::kPi;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size < 2) return 0;

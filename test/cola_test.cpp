@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "navmap/error.hpp"
+#include "navmap/geometry/angles.hpp"
 #include "navmap/live/cola.hpp"
 
 namespace {
@@ -23,7 +24,7 @@ using navmap::live::ColaProtocol;
 using navmap::live::EncodeLmdScandata;
 using navmap::live::LmdEncodeParams;
 
-constexpr double kPi = 3.14159265358979323846;
+using navmap::kPi;
 
 Scan MakeScan(int beams, std::uint32_t seed) {
   std::mt19937 rng(seed);

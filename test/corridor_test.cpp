@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "navmap/geometry/angles.hpp"
 #include "navmap/matching/incremental_mapper.hpp"
 #include "navmap/sim/simulator.hpp"
 #include "navmap/sim/world.hpp"
@@ -17,7 +18,6 @@
 namespace navmap {
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 constexpr double kStepM = 0.5;
 constexpr int kSteps = 60;  // 30 m
 

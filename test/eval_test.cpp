@@ -22,6 +22,7 @@
 #include "navmap/error.hpp"
 #include "navmap/eval/relations.hpp"
 #include "navmap/eval/trajectory.hpp"
+#include "navmap/geometry/angles.hpp"
 #include "navmap/limits.hpp"
 #include "navmap/io/log_reader.hpp"
 
@@ -29,9 +30,6 @@ namespace navmap::eval {
 namespace {
 
 namespace fs = std::filesystem;
-
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
 
 /// A fresh path in the test's temporary directory.
 std::string TempPath(const std::string& name) {

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <random>
 
+#include "navmap/geometry/angles.hpp"
 #include "navmap/geometry/line.hpp"
 #include "navmap/geometry/line_fit.hpp"
 #include "navmap/geometry/pose2.hpp"
@@ -10,8 +11,6 @@
 
 namespace navmap {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 void ExpectPoseNear(const Pose2& a, const Pose2& b, double tol = 1e-12) {
   EXPECT_NEAR(a.x(), b.x(), tol);

@@ -10,10 +10,10 @@
 #include <string_view>
 #include <vector>
 
+#include "navmap/geometry/angles.hpp"
+
 namespace navmap::live {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 TEST(OdometryBuffer, InterpolatesBetweenSamplesAndAcrossThePiWrap) {
   OdometryBuffer b;

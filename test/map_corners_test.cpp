@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "corners.hpp"
+#include "navmap/geometry/angles.hpp"
 #include "navmap/map/nav_map.hpp"
 #include "navmap/sim/world.hpp"
 #include "support/map_fixtures.hpp"
@@ -14,7 +15,6 @@
 namespace navmap {
 namespace {
 
-using sim::kPi;
 using test::Mapper;
 using test::NoiseFree;
 using test::Room;

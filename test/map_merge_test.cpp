@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "merge.hpp"
+#include "navmap/geometry/angles.hpp"
 #include "navmap/map/nav_map.hpp"
 #include "navmap/sim/world.hpp"
 #include "support/map_fixtures.hpp"
@@ -15,7 +16,6 @@
 namespace navmap {
 namespace {
 
-using sim::kPi;
 using test::Mapper;
 using test::NoiseFree;
 using test::Synthetic;

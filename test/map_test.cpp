@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "navmap/geometry/angles.hpp"
 #include "navmap/map/map_io.hpp"
 #include "navmap/map/nav_map.hpp"
 #include "navmap/sim/simulator.hpp"
@@ -22,7 +23,6 @@
 namespace navmap {
 namespace {
 
-using sim::kPi;
 using test::Mapper;
 using test::NearestWall;
 using test::NoiseFree;

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "cost_functions.hpp"
+#include "navmap/geometry/angles.hpp"
 #include "navmap/map/nav_map.hpp"
 #include "navmap/matching/correlator.hpp"
 #include "navmap/segmentation/iepf.hpp"
@@ -17,8 +18,6 @@
 
 namespace navmap {
 namespace {
-
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 struct Scene {
   NavMap map;

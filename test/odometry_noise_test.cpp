@@ -20,12 +20,10 @@
 #include "navmap/eval/odometry_noise.hpp"
 #include "navmap/eval/reference_relations.hpp"
 #include "navmap/eval/relations.hpp"
+#include "navmap/geometry/angles.hpp"
 
 namespace navmap::eval {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
 
 /// A trajectory of `steps` + 1 poses, each step the motion `T_step`, 1 s apart.
 Trajectory Repeated(const Pose2& T_step, int steps) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "navmap/error.hpp"
+#include "navmap/geometry/angles.hpp"
 #include "navmap/io/log_reader.hpp"
 #include "support/log_files.hpp"
 
@@ -17,8 +18,6 @@ namespace navmap::io {
 namespace {
 
 using namespace navmap_test;  // NOLINT(google-build-using-namespace): the shared helpers
-
-constexpr double kPi = 3.14159265358979323846;
 
 TEST(RawlogTest, EmbeddedLogReadsEveryScanWithMovingOdometry) {
   const std::string path = RawlogPath();

@@ -7,14 +7,13 @@
 #include <cmath>
 #include <random>
 
+#include "navmap/geometry/angles.hpp"
 #include "navmap/matching/incremental_mapper.hpp"
 #include "navmap/sim/simulator.hpp"
 #include "navmap/sim/world.hpp"
 
 namespace navmap {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // A 14 m x 9 m hall with a central block and pillars; the robot drives an ellipse around it.
 sim::World Hall() {

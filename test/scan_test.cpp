@@ -116,14 +116,14 @@ TEST(ScanPreprocessor, EstimatesTheRangeNoiseWhenTheLogDoesNotStateIt) {
   }
   ScanPreprocessor pre;
   const Scan wall = Scan::FromUniform(-3.14159265358979323846 / 4.0, step, r, s);
-  EXPECT_NEAR(pre.Run(wall).sigma_m, 0.02, 0.004);
+  EXPECT_NEAR(pre.Run(wall).range_noise_m, 0.02, 0.004);
   // Too few beams for an estimate: the 1 cm fallback.
   const Scan tiny = Scan::FromUniform(0.0, 0.01, {1.0, 1.0, 1.0}, s);
-  EXPECT_EQ(pre.Run(tiny).sigma_m, kFallbackRangeNoiseM);
+  EXPECT_EQ(pre.Run(tiny).range_noise_m, kFallbackRangeNoiseM);
   // A stated value is used as it is.
   Scan stated = wall;
   stated.sensor.range_noise_m = 0.05;
-  EXPECT_EQ(pre.Run(stated).sigma_m, 0.05);
+  EXPECT_EQ(pre.Run(stated).range_noise_m, 0.05);
 }
 
 }  // namespace

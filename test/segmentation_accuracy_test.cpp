@@ -25,6 +25,7 @@
 #include <utility>
 #include <vector>
 
+#include "navmap/geometry/angles.hpp"
 #include "navmap/segmentation/segmenter.hpp"
 #include "support/accuracy.hpp"
 #include "support/textbook_split_merge.hpp"
@@ -35,7 +36,7 @@ namespace {
 constexpr int kRandomWorlds = 10;   // + the three ready-made indoor worlds
 constexpr int kOutdoorWorlds = 10;
 constexpr int kPosesPerWorld = 10;
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+constexpr double kRadToDeg = 180.0 / kPi;
 
 /// The extractors compared: navmap's three segmenters (default parameters), the textbook
 /// baseline, and "oracle", the metric's ceiling (test::TruthPartitionSegments: it knows which

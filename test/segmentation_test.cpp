@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "navmap/geometry/angles.hpp"
 #include "navmap/segmentation/segmenter.hpp"
 #include "support/scans.hpp"
 
@@ -15,7 +16,6 @@ namespace navmap {
 namespace {
 
 using test::BoxScan;
-using test::kPi;
 
 SegmenterParams For(Algorithm a) {
   SegmenterParams p;

@@ -53,7 +53,7 @@ class SensorResolverTest : public ::testing::Test {
   /// moving along free poses.
   std::string Write(const std::string& name, const LogSpec& spec, const sim::World& world) {
     sim::SimSensorParams sensor = sim::SickPls();
-    sensor.range_sigma_m = sensor.far_range_sigma_m = spec.sigma_m;
+    sensor.range_noise_m = sensor.far_range_noise_m = spec.sigma_m;
     sensor.max_range_m = 80.0;
     const sim::Simulator simulator(sensor);
     const auto poses = sim::SampleFreePoses(world, spec.scans, spec.seed);

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "navmap/geometry/angles.hpp"
 #include "navmap/geometry/line_fit.hpp"
 #include "navmap/sim/fit_precision.hpp"
 #include "navmap/sim/line_metrics.hpp"
@@ -15,8 +16,6 @@
 namespace navmap::sim {
 namespace {
 
-constexpr double kDeg = kPi / 180.0;
-
 World Rectangle(double w, double h) {
   World world;
   world.AddRoom({{0, 0}, {w, 0}, {w, h}, {0, h}});  // walls 0 south, 1 east, 2 north, 3 west
@@ -24,7 +23,7 @@ World Rectangle(double w, double h) {
 }
 
 SimSensorParams NoiseFree(SimSensorParams p) {
-  p.range_sigma_m = p.far_range_sigma_m = 0.0;
+  p.range_noise_m = p.far_range_noise_m = 0.0;
   return p;
 }
 
@@ -481,9 +480,9 @@ TEST(Simulator, ValidateNamesEachBrokenField) {
   p.angle_increment_rad = -1.0;
   p.min_range_m = -1.0;
   p.max_range_m = std::numeric_limits<double>::quiet_NaN();
-  p.range_sigma_m = -1.0;
+  p.range_noise_m = -1.0;
   p.far_range_m = 0.0;
-  p.far_range_sigma_m = -1.0;
+  p.far_range_noise_m = -1.0;
   p.dropout_probability = 1.5;
   p.mixed_pixel_probability = -0.5;
   p.mixed_pixel_min_jump_m = 0.0;
@@ -491,7 +490,7 @@ TEST(Simulator, ValidateNamesEachBrokenField) {
   EXPECT_EQ(v.size(), 11u);
   for (const char* f :
        {"num_beams", "start_angle_rad", "angle_increment_rad", "min_range_m", "max_range_m",
-        "range_sigma_m", "far_range_m", "far_range_sigma_m", "dropout_probability",
+        "range_noise_m", "far_range_m", "far_range_noise_m", "dropout_probability",
         "mixed_pixel_probability", "mixed_pixel_min_jump_m"}) {
     EXPECT_TRUE(HasField(v, std::string("SimSensorParams.") + f)) << f;
   }

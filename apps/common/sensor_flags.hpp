@@ -9,11 +9,12 @@
 #include <string>
 
 #include "common/cli.hpp"
+#include "navmap/geometry/angles.hpp"
 #include "navmap/io/log_reader.hpp"
 
 namespace navmap_apps {
 
-constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
+constexpr double kDegPerRad = 180.0 / navmap::kPi;
 
 /// Parses "X,Y,YAW" (metres, metres, radians); returns "" or what is wrong.
 inline std::string ParsePoseText(const std::string& text, navmap::Pose2& pose) {

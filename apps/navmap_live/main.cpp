@@ -26,6 +26,7 @@
 #include "common/clock.hpp"
 #include "common/tool_main.hpp"
 #include "navmap/eval/trajectory.hpp"
+#include "navmap/geometry/angles.hpp"
 #include "navmap/live/clock_sync.hpp"
 #include "navmap/live/cola.hpp"
 #include "navmap/live/live_tracker.hpp"
@@ -142,7 +143,7 @@ class Session {
     live::Lms2xxParserParams pp;
     pp.sensor = opt_.sensor;
     pp.T_robot_sensor = opt_.T_robot_sensor;
-    pp.angle_step_rad = opt_.angle_step_deg * 3.14159265358979323846 / 180.0;
+    pp.angle_step_rad = opt_.angle_step_deg * navmap::kPi / 180.0;
     pp.range_bits = opt_.range_bits;
     parser_ = std::make_unique<live::Lms2xxParser>(pp, Callbacks());
     sp.start_command = live::Lms2xxRequestContinuous();

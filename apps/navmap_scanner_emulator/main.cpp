@@ -23,6 +23,7 @@
 #include "common/tool_main.hpp"
 #include "links.hpp"
 #include "navmap/error.hpp"
+#include "navmap/geometry/angles.hpp"
 #include "navmap/io/log_reader.hpp"
 #include "navmap/live/cola.hpp"
 #include "navmap/live/lms2xx.hpp"
@@ -34,9 +35,7 @@ namespace navmap_scanner_emulator {
 namespace {
 
 namespace live = navmap::live;
-
-constexpr double kPi = 3.14159265358979323846;
-
+using navmap::kPi;
 using navmap_apps::UnixSeconds;
 
 class Server {

@@ -9,6 +9,8 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "navmap/geometry/angles.hpp"
+
 namespace navmap::limits {
 
 /// Beams in one scan. The densest 2D scanners sold: Pepperl+Fuchs R2000 (0.014 deg over 360 deg,
@@ -16,11 +18,11 @@ namespace navmap::limits {
 inline constexpr std::size_t kMaxBeamsPerScan = 65536;
 
 /// Smallest angular step between beams [rad]: 0.001 deg, 14x finer than the R2000's 0.014 deg.
-inline constexpr double kMinAngularStepRad = 0.001 * 3.14159265358979323846 / 180.0;
+inline constexpr double kMinAngularStepRad = 0.001 * kPi / 180.0;
 
 /// Largest field of view [rad]: one full turn, plus a margin for scanners that repeat the first
 /// beam at the end (e.g. 361 beams at 1 deg).
-inline constexpr double kMaxFieldOfViewRad = 2.0 * 3.14159265358979323846 + 0.1;
+inline constexpr double kMaxFieldOfViewRad = 2.0 * kPi + 0.1;
 
 /// Largest range a 2D scanner reports [m]. The longest-reaching 2D scanners (SICK LD-LRS 250 m,
 /// LMS5xx 80 m, Hokuyo UXM 120 m) stay below a quarter of it; no-return codes (81.91, 50, 32.767,

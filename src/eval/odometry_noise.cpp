@@ -10,10 +10,10 @@
 #include <limits>
 #include <string>
 
+#include "navmap/geometry/angles.hpp"
+
 namespace navmap::eval {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 std::string Printed(double value) {
   char text[32];

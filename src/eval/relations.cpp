@@ -19,12 +19,13 @@
 #include <system_error>
 #include <vector>
 
+#include "navmap/geometry/angles.hpp"
 #include "text_lines.hpp"
 
 namespace navmap::eval {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+constexpr double kRadToDeg = 180.0 / kPi;
 
 /// Trajectory stamps in increasing order, each with the index of its pose.
 class StampIndex {

@@ -26,6 +26,7 @@
 
 #include "navmap/error.hpp"
 #include "carmen_fields.hpp"
+#include "navmap/geometry/angles.hpp"
 #include "navmap/io/log_reader.hpp"
 #include "navmap/limits.hpp"
 #include "text_input.hpp"
@@ -40,7 +41,6 @@ using detail::ParseDouble;
 using detail::Quote;
 using detail::Tokens;
 
-constexpr double kPi = 3.14159265358979323846;
 /// What a FLASER line does not state: no range limit (a PARAM may give one), no noise figure.
 /// OpenCarmenLog's sensor-model resolution infers both from the data.
 constexpr double kNotStatedMaxRangeM = std::numeric_limits<double>::infinity();

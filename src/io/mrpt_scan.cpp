@@ -10,12 +10,13 @@
 #include <cstring>
 #include <exception>
 
+#include "navmap/geometry/angles.hpp"
 #include "navmap/limits.hpp"
 
 namespace navmap::io::rawlog {
 namespace {
 
-constexpr double kTwoPi = 2.0 * 3.14159265358979323846;
+constexpr double kTwoPi = 2.0 * kPi;
 /// An observation that stores stdError = 0 does not state its noise (OpenMrptRawlog infers it).
 constexpr double kNotStatedRangeNoiseM = 0.0;
 

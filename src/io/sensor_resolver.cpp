@@ -409,8 +409,7 @@ std::vector<Violation> SensorOverrides::Validate() const {
           "must be > min_range_m");
   }
   if (T_robot_sensor) {
-    const Pose2& T = *T_robot_sensor;
-    Check(out, Scan::PoseWithinLimits(T), "T_robot_sensor", T.x(),
+    Check(out, Scan::PoseWithinLimits(*T_robot_sensor), "T_robot_sensor", T_robot_sensor->x(),
           "must be finite and within limits::kMaxCoordinateM");
   }
   return out;

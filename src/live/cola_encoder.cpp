@@ -6,12 +6,11 @@
 #include <cstring>
 
 #include "navmap/error.hpp"
+#include "navmap/geometry/angles.hpp"
 #include "navmap/live/cola.hpp"
 
 namespace navmap::live {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // Writes fields in the protocol's representation: CoLa A hex tokens, CoLa B big endian.
 class FieldWriter {

@@ -9,14 +9,13 @@
 #include "byte_window.hpp"
 #include "deliver_scan.hpp"
 #include "navmap/error.hpp"
+#include "navmap/geometry/angles.hpp"
 #include "navmap/limits.hpp"
 #include "navmap/live/lms2xx.hpp"
 
 namespace navmap::live {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDegRad = kPi / 180.0;
 constexpr std::size_t kHeaderBytes = 4;    // STX, address, length
 constexpr std::size_t kFrameOverhead = 6;  // header + CRC
 static_assert(kLms2xxMaxFrameBytes == 0xFFFF + kFrameOverhead);
@@ -28,12 +27,12 @@ double InferStepRad(int n) {
   switch (n) {
     case 181:
     case 101:
-      return 1.0 * kDegRad;
+      return 1.0 * kDeg;
     case 361:
     case 201:
-      return 0.5 * kDegRad;
+      return 0.5 * kDeg;
     case 401:
-      return 0.25 * kDegRad;
+      return 0.25 * kDeg;
     default:
       return 0.0;
   }
@@ -151,7 +150,7 @@ class Lms2xxParser::Decoder {
     header_.telegram_counter = static_cast<std::uint32_t>(diag_.telegrams);
     header_.scan_counter = static_cast<std::uint32_t>(diag_.scans);
     header_.angle_step_rad = step;
-    header_.start_angle_rad = -0.5 * (n - 1) * step + 0.25 * raster * kDegRad;
+    header_.start_angle_rad = -0.5 * (n - 1) * step + 0.25 * raster * kDeg;
     header_.beams = n;
     header_.sensor = params_.sensor;
     header_.sensor.angular_resolution_rad = step;

@@ -39,16 +39,16 @@ double RayCrossing(const Eigen::Vector2d& o, const Eigen::Vector2d& d, const Seg
 }
 
 std::unordered_map<int, int> BeamsThrough(const MapState& map, const Scan& scan,
-                                          const Pose2& T) {
-  const double margin = std::max(map.params.see_through_margin_m, 3.0 * SensorSigma(scan));
+                                          const Pose2& T_map_sensor) {
+  const double margin = std::max(map.params.see_through_margin_m, 3.0 * SensorRangeNoise(scan));
   const std::size_t n = std::min(scan.ranges_m.size(), scan.angles_rad.size());
   std::unordered_map<int, int> beams;
   std::vector<int> tested;  // segments tested for the current beam (it spans several cells)
-  const Eigen::Vector2d o = T.translation();
+  const Eigen::Vector2d o = T_map_sensor.translation();
   for (std::size_t i = 0; i < n; ++i) {
     if (!BeamValid(scan, i) || scan.ranges_m[i] <= margin) continue;
     const double reach = scan.ranges_m[i] - margin;
-    const double a = scan.angles_rad[i] + T.theta();
+    const double a = scan.angles_rad[i] + T_map_sensor.theta();
     const Eigen::Vector2d d(std::cos(a), std::sin(a));
     tested.clear();
     GridWalker walk(o, o + reach * d, map.params.cell_size_m);
@@ -68,18 +68,18 @@ std::unordered_map<int, int> BeamsThrough(const MapState& map, const Scan& scan,
   return beams;
 }
 
-IdRemap ApplyNegativeEvidence(MapState& map, const Scan& scan, const Pose2& T,
+IdRemap ApplyNegativeEvidence(MapState& map, const Scan& scan, const Pose2& T_map_sensor,
                               const std::vector<Observation>& obs,
                               const std::vector<int>& merged, int& removed) {
   std::vector<int> contradicted;
-  for (const auto& [id, beams] : BeamsThrough(map, scan, T)) {
+  for (const auto& [id, beams] : BeamsThrough(map, scan, T_map_sensor)) {
     if (beams >= 2) contradicted.push_back(id);
   }
   std::vector<int> near;
   const double max_sigma = map.params.new_max_angle_sigma_rad;
   for (const Observation& o : obs) {
     if (o.var_alpha <= max_sigma * max_sigma)
-      AddCrossed(map, o, T.translation(), contradicted, near);
+      AddCrossed(map, o, T_map_sensor.translation(), contradicted, near);
   }
   std::sort(contradicted.begin(), contradicted.end());
   contradicted.erase(std::unique(contradicted.begin(), contradicted.end()), contradicted.end());

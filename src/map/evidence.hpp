@@ -22,11 +22,12 @@ double RayCrossing(const Eigen::Vector2d& o, const Eigen::Vector2d& d, const Seg
 
 /// The map segments beams of `scan` pass through well before their hits, with the number of
 /// such beams.
-std::unordered_map<int, int> BeamsThrough(const MapState& map, const Scan& scan, const Pose2& T);
+std::unordered_map<int, int> BeamsThrough(const MapState& map, const Scan& scan,
+                                          const Pose2& T_map_sensor);
 
 /// Counts the scan's negative evidence against the segments it did not merge into (`merged`,
 /// sorted) and removes those contradicted too often (O(evidence), not O(map)).
-IdRemap ApplyNegativeEvidence(MapState& map, const Scan& scan, const Pose2& T,
+IdRemap ApplyNegativeEvidence(MapState& map, const Scan& scan, const Pose2& T_map_sensor,
                               const std::vector<Observation>& obs, const std::vector<int>& merged,
                               int& removed);
 

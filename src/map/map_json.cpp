@@ -37,7 +37,7 @@ std::string SegmentJson(const MapSegment& ms, const SegmentState& st) {
   o += ", \"fit\": {\"n\": " + std::to_string(m.count()) +
        ", \"mean\": " + Pair(m.centroid().x(), m.centroid().y()) +
        ", \"sxx\": " + json::Num(m.sxx()) + ", \"syy\": " + json::Num(m.syy()) +
-       ", \"sxy\": " + json::Num(m.sxy()) + ", \"sigma_m\": " + json::Num(st.sigma_m) +
+       ", \"sxy\": " + json::Num(m.sxy()) + ", \"sigma_m\": " + json::Num(st.range_noise_m) +
        ", \"end_counts\": [" + std::to_string(st.start_count) + ", " +
        std::to_string(st.end_count) +
        "], \"contradictions\": " + std::to_string(st.contradictions) + "}}";

@@ -89,8 +89,8 @@ LineMoments ReadFit(const json::Reader& r, SegmentState& st) {
   if (sxy * sxy > sxx * syy * (1.0 + 1e-9) + 1e-300) {
     r.Field("sxy").Fail("scatter matrix is not positive semi-definite");
   }
-  st.sigma_m = r.Field("sigma_m").Float();
-  if (st.sigma_m < 0.0f) r.Field("sigma_m").Fail("must be >= 0");
+  st.range_noise_m = r.Field("sigma_m").Float();
+  if (st.range_noise_m < 0.0f) r.Field("sigma_m").Fail("must be >= 0");
   const json::Reader counts = r.Field("end_counts");
   counts.ExpectSize(2);
   st.start_count = static_cast<std::uint16_t>(counts.At(0).Integer(0, kMaxEndCount));

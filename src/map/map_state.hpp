@@ -17,7 +17,7 @@ namespace navmap::map_detail {
 /// What a map segment is refitted from, parallel to MapState::segments.
 struct SegmentState {
   LineMoments moments;   ///< every point merged into the segment, map frame
-  float sigma_m = 0.0f;  ///< range noise of the sensors that saw it (the largest)
+  float range_noise_m = 0.0f;  ///< range noise of the sensors that saw it (the largest)
   EndpointKind seen_start = EndpointKind::kUnknown;  ///< label from the scans (no corners)
   EndpointKind seen_end = EndpointKind::kUnknown;
   std::uint16_t start_count = 0;  ///< unblocked views averaged into the start (see UpdateEnd)

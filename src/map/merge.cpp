@@ -28,7 +28,7 @@ struct Part {
   Segment segment;
   LineMoments moments;
   EndEstimate start, end;  ///< counts and kinds (positions are taken from `segment`)
-  float sigma_m = 0.0f;
+  float range_noise_m = 0.0f;
   int observations = 1;
 };
 
@@ -37,7 +37,7 @@ Part PartOf(const Observation& o) {
           o.moments,
           {0.0, Blocked(o.start_kind) ? 0 : 1, o.start_kind},
           {0.0, Blocked(o.end_kind) ? 0 : 1, o.end_kind},
-          o.sigma_m,
+          o.range_noise_m,
           1};
 }
 
@@ -46,7 +46,7 @@ Part PartOf(const MapSegment& ms, const SegmentState& st) {
           st.moments,
           {0.0, st.start_count, st.seen_start},
           {0.0, st.end_count, st.seen_end},
-          st.sigma_m,
+          st.range_noise_m,
           ms.observations};
 }
 
@@ -59,7 +59,7 @@ void Absorb(MapState& map, int t, Part part) {
   const Eigen::Vector2d old_start = ms.segment.start, old_end = ms.segment.end;
   const double max_residual_m = std::max(ms.segment.max_residual_m, part.segment.max_residual_m);
   st.moments.Merge(part.moments);
-  st.sigma_m = std::max(st.sigma_m, part.sigma_m);
+  st.range_noise_m = std::max(st.range_noise_m, part.range_noise_m);
   SetLine(ms, st, ms.segment.line);
   ms.segment.max_residual_m = max_residual_m;
   const Eigen::Vector2d dir = AlongLine(ms.segment.line);
@@ -89,7 +89,7 @@ int AddSegment(MapState& map, const Observation& o) {
   const Part part = PartOf(o);
   SegmentState st;
   st.moments = o.moments;
-  st.sigma_m = o.sigma_m;
+  st.range_noise_m = o.range_noise_m;
   st.seen_start = o.start_kind;
   st.seen_end = o.end_kind;
   st.start_count = static_cast<std::uint16_t>(part.start.count);

@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "navmap/geometry/angles.hpp"
 #include "navmap/geometry/line_fit.hpp"
 #include "navmap/geometry/pose2.hpp"
 #include "navmap/limits.hpp"
@@ -25,14 +26,14 @@ struct Observation {
   LineMoments moments;  ///< of its points, map frame
   EndpointKind start_kind = EndpointKind::kUnknown;
   EndpointKind end_kind = EndpointKind::kUnknown;
-  float sigma_m = 0.0f;    ///< range noise of the sensor
+  float range_noise_m = 0.0f;  ///< range noise of the sensor
   double var_alpha = 0.0;  ///< variance of the line angle from the segmenter (0 if unknown)
 };
 
 /// The scan's range noise sigma, 0 when the sensor model does not give a usable one.
-inline double SensorSigma(const Scan& scan) {
-  const double sigma_m = scan.sensor.range_noise_m;
-  return std::isfinite(sigma_m) && sigma_m > 0.0 ? sigma_m : 0.0;
+inline double SensorRangeNoise(const Scan& scan) {
+  const double range_noise_m = scan.sensor.range_noise_m;
+  return std::isfinite(range_noise_m) && range_noise_m > 0.0 ? range_noise_m : 0.0;
 }
 
 /// A valid beam with an angle within two turns and a range within limits::kMaxRangeM, whatever
@@ -64,7 +65,7 @@ inline bool FullCircle(const Scan& scan) {
   if (n < 3) return false;
   const double step = std::abs(scan.angles_rad[1] - scan.angles_rad[0]);
   const double gap =
-      2.0 * 3.14159265358979323846 - std::abs(scan.angles_rad[n - 1] - scan.angles_rad[0]);
+      2.0 * kPi - std::abs(scan.angles_rad[n - 1] - scan.angles_rad[0]);
   return gap <= 1.5 * step;
 }
 
@@ -105,12 +106,12 @@ inline EndpointKind LabelEnd(const Scan& scan, const Segment& s, int beam, int s
 inline bool Finite(const Eigen::Vector2d& p) {
   return std::isfinite(p.x()) && std::isfinite(p.y());
 }
-inline bool Finite(const Pose2& T) {
-  return std::isfinite(T.x()) && std::isfinite(T.y()) && std::isfinite(T.theta());
+inline bool Finite(const Pose2& T_a_b) {
+  return std::isfinite(T_a_b.x()) && std::isfinite(T_a_b.y()) && std::isfinite(T_a_b.theta());
 }
 /// A pose the map accepts: finite and within limits::kMaxCoordinateM, so that every cell index
 /// and every walk over the grid stays bounded.
-inline bool WithinLimits(const Pose2& T) { return Scan::PoseWithinLimits(T); }
+inline bool WithinLimits(const Pose2& T_a_b) { return Scan::PoseWithinLimits(T_a_b); }
 
 /// The moments of the valid beams first..last of `scan`, in the map frame; when the beams do not
 /// index the scan (segments from elsewhere), of num_points points spread evenly over `placed`.
@@ -145,7 +146,7 @@ inline std::optional<Observation> Observe(const Segment& s, const Scan& scan,
                       std::isfinite(s.line.b()) && std::isfinite(s.line.c());
   if (!finite || !(s.length() > 1e-6)) return std::nullopt;
   if (!(s.start.norm() <= kMaxReachM && s.end.norm() <= kMaxReachM)) return std::nullopt;
-  const double jump_m = std::max(params.occlusion_jump_m, 3.0 * SensorSigma(scan));
+  const double jump_m = std::max(params.occlusion_jump_m, 3.0 * SensorRangeNoise(scan));
   Observation o;
   o.start_kind = LabelEnd(scan, s, s.first_beam, -1, jump_m);
   o.end_kind = LabelEnd(scan, s, s.last_beam, +1, jump_m);
@@ -162,7 +163,7 @@ inline std::optional<Observation> Observe(const Segment& s, const Scan& scan,
     std::swap(o.start_kind, o.end_kind);
   }
   o.moments = ObservationMoments(s, scan, T_map_sensor, m);
-  o.sigma_m = static_cast<float>(SensorSigma(scan));
+  o.range_noise_m = static_cast<float>(SensorRangeNoise(scan));
   return o;
 }
 

@@ -63,7 +63,7 @@ inline int AddScanPoints(MapState& map, const Scan& scan, const Pose2& T_map_sen
   }
   int added = 0;
   std::vector<int> near;
-  const double snap_m = std::max(map.params.merge_offset_m, 4.0 * SensorSigma(scan));
+  const double snap_m = std::max(map.params.merge_offset_m, 4.0 * SensorRangeNoise(scan));
   for (std::size_t i = 0; i < n; ++i) {
     if (!BeamValid(scan, i)) continue;
     Eigen::Vector2d p = T_map_sensor * scan.Point(i);

@@ -79,7 +79,7 @@ inline void SetLine(MapSegment& ms, const SegmentState& st, const Line& hint) {
   const double count = static_cast<double>(std::max<long>(lm.count(), 1));
   const double ssr = degenerate ? 0.0 : std::max(0.0, lm.SquaredResidualSum(s.line));
   s.mean_residual_m = std::sqrt(ssr / count);
-  const double sigma = static_cast<double>(st.sigma_m);
+  const double sigma = static_cast<double>(st.range_noise_m);
   const double sigma2 = std::max(sigma * sigma, ssr / std::max(1.0, count - 2.0));
   s.covariance = lm.count() >= 1 ? lm.Covariance(s.line, sigma2) : LineCovariance::Zero();
 }

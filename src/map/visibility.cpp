@@ -15,7 +15,7 @@ namespace {
 
 /// Free range along beam i, at most limits::kMaxRangeM (so is the polygon's extent).
 double FreeRange(const Scan& scan, std::size_t i, const MapParams& p) {
-  if (BeamValid(scan, i)) return std::max(0.0, scan.ranges_m[i] - 2.0 * SensorSigma(scan));
+  if (BeamValid(scan, i)) return std::max(0.0, scan.ranges_m[i] - 2.0 * SensorRangeNoise(scan));
   if (StatusOf(scan, i) == BeamStatus::kBelowMin) return 0.0;
   return std::min(p.no_return_free_m, limits::kMaxRangeM);
 }
@@ -48,9 +48,10 @@ bool Inside(const StoredPolygon& poly, const Eigen::Vector2d& p) {
 constexpr int kInteriorCell = -1;
 
 /// A stored polygon from map-frame vertices.
-StoredPolygon Compact(const std::vector<Eigen::Vector2d>& poly, const Pose2& T) {
+StoredPolygon Compact(const std::vector<Eigen::Vector2d>& poly, const Pose2& T_map_sensor) {
   StoredPolygon out;
-  out.pose = {static_cast<float>(T.x()), static_cast<float>(T.y()), static_cast<float>(T.theta())};
+  out.pose = {static_cast<float>(T_map_sensor.x()), static_cast<float>(T_map_sensor.y()),
+              static_cast<float>(T_map_sensor.theta())};
   out.vertices.reserve(poly.size());
   for (const auto& v : poly)
     out.vertices.push_back({static_cast<float>(v.x()), static_cast<float>(v.y())});
@@ -62,16 +63,16 @@ StoredPolygon Compact(const std::vector<Eigen::Vector2d>& poly, const Pose2& T) 
   return out;
 }
 
-/// True when a stored polygon was taken near T (within the distance and angle gates).
-bool NearStoredPose(const MapState& map, const Pose2& T) {
+/// True when a stored polygon was taken near T_map_sensor (within the distance and angle gates).
+bool NearStoredPose(const MapState& map, const Pose2& T_map_sensor) {
   const std::vector<int>* ids =
-      map.polygon_index.Find(CellOf(T.translation(), map.params.cell_size_m));
+      map.polygon_index.Find(CellOf(T_map_sensor.translation(), map.params.cell_size_m));
   if (ids == nullptr) return false;
   return std::any_of(ids->begin(), ids->end(), [&](int id) {
     if (id == kInteriorCell) return false;
     const auto& pose = map.polygons[static_cast<std::size_t>(id)].pose;
-    const double d = std::hypot(T.x() - pose[0], T.y() - pose[1]);
-    const double turn = std::abs(WrapAngle(T.theta() - pose[2]));
+    const double d = std::hypot(T_map_sensor.x() - pose[0], T_map_sensor.y() - pose[1]);
+    const double turn = std::abs(WrapAngle(T_map_sensor.theta() - pose[2]));
     return d < map.params.visibility_min_distance_m && turn < map.params.visibility_min_angle_rad;
   });
 }
@@ -79,7 +80,7 @@ bool NearStoredPose(const MapState& map, const Pose2& T) {
 /// Whether at least `min_fraction` of the sample points of the scan's free area (at 20, 55 and
 /// 90 % of the free range of every fourth beam) are not yet covered by a stored polygon. Stops
 /// as soon as the answer is known.
-bool EnoughNewFreeSpace(const MapState& map, const Scan& scan, const Pose2& T,
+bool EnoughNewFreeSpace(const MapState& map, const Scan& scan, const Pose2& T_map_sensor,
                         double min_fraction) {
   constexpr double kFractions[] = {0.2, 0.55, 0.9};
   constexpr std::size_t kStride = 4;
@@ -99,7 +100,7 @@ bool EnoughNewFreeSpace(const MapState& map, const Scan& scan, const Pose2& T,
     const Eigen::Vector2d dir(std::cos(a), std::sin(a));
     for (const double f : kFractions) {
       ++seen;
-      if (!SeenFree(map, T * Eigen::Vector2d(f * r * dir))) ++uncovered;
+      if (!SeenFree(map, T_map_sensor * Eigen::Vector2d(f * r * dir))) ++uncovered;
       if (uncovered >= needed) return true;
       if (uncovered + (total - seen) < needed) return false;
     }
@@ -180,10 +181,10 @@ void IndexPolygon(MapState& map, int id) {
                        });
 }
 
-bool AddsFreeSpace(const MapState& map, const Scan& scan, const Pose2& T) {
-  if (map.polygons.empty() || !SeenFree(map, T.translation())) return true;
-  if (NearStoredPose(map, T)) return false;
-  return EnoughNewFreeSpace(map, scan, T, map.params.visibility_min_new_fraction);
+bool AddsFreeSpace(const MapState& map, const Scan& scan, const Pose2& T_map_sensor) {
+  if (map.polygons.empty() || !SeenFree(map, T_map_sensor.translation())) return true;
+  if (NearStoredPose(map, T_map_sensor)) return false;
+  return EnoughNewFreeSpace(map, scan, T_map_sensor, map.params.visibility_min_new_fraction);
 }
 
 bool MaybeStoreVisibility(MapState& map, const Scan& scan, const Pose2& T_map_sensor) {

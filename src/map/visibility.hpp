@@ -35,7 +35,7 @@ void IndexPolygon(MapState& map, int id);
 /// Whether the scan's visibility polygon adds to what is known free: always when its own
 /// position is not yet free; never when a stored one was taken nearby (pose gates); else when
 /// enough of its sample points are new.
-bool AddsFreeSpace(const MapState& map, const Scan& scan, const Pose2& T);
+bool AddsFreeSpace(const MapState& map, const Scan& scan, const Pose2& T_map_sensor);
 
 /// Stores the scan's visibility polygon if it adds to what is known free; true if stored.
 bool MaybeStoreVisibility(MapState& map, const Scan& scan, const Pose2& T_map_sensor);

@@ -53,9 +53,10 @@ inline Observability Observe(const Eigen::Matrix3d& H, double matched_points, do
   return o;
 }
 
-/// (x, y, theta) of `T` minus the prior's, theta wrapped.
-inline Eigen::Vector3d Difference(const Pose2& T, const Pose2& prior) {
-  return {T.x() - prior.x(), T.y() - prior.y(), WrapAngle(T.theta() - prior.theta())};
+/// (x, y, theta) of `T_map_sensor` minus the prior's, theta wrapped.
+inline Eigen::Vector3d Difference(const Pose2& T_map_sensor, const Pose2& prior) {
+  return {T_map_sensor.x() - prior.x(), T_map_sensor.y() - prior.y(),
+          WrapAngle(T_map_sensor.theta() - prior.theta())};
 }
 
 /// The share of the scan's correction kept along eigen-direction i: all of it in an observed

@@ -62,7 +62,7 @@ SensorModel SimSensorParams::Model() const {
   model.angular_resolution_rad = angle_increment_rad;
   model.min_range_m = min_range_m;
   model.max_range_m = max_range_m;
-  model.range_noise_m = std::max(range_sigma_m, 1e-3);
+  model.range_noise_m = std::max(range_noise_m, 1e-3);
   return model;
 }
 
@@ -74,9 +74,9 @@ SimSensorParams SickPls() {
   p.angle_increment_rad = kPi / 360.0;
   p.min_range_m = 0.07;
   p.max_range_m = 50.0;
-  p.range_sigma_m = 0.05;
+  p.range_noise_m = 0.05;
   p.far_range_m = 50.0;
-  p.far_range_sigma_m = 0.05;
+  p.far_range_noise_m = 0.05;
   p.no_echo = NoEchoReading::kMaxRange;
   return p;
 }
@@ -89,9 +89,9 @@ SimSensorParams HokuyoUtm30lx() {
   p.angle_increment_rad = kPi / 720.0;
   p.min_range_m = 0.1;
   p.max_range_m = 30.0;
-  p.range_sigma_m = 0.01;
+  p.range_noise_m = 0.01;
   p.far_range_m = 10.0;
-  p.far_range_sigma_m = 0.03;
+  p.far_range_noise_m = 0.03;
   p.no_echo = NoEchoReading::kZero;
   return p;
 }

@@ -17,13 +17,14 @@
 #include <random>
 #include <string>
 
+#include "navmap/geometry/angles.hpp"
 #include "navmap/io/log_reader.hpp"
 #include "navmap/sim/simulator.hpp"
 #include "navmap/sim/world.hpp"
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using navmap::kPi;
 
 std::string Num(double v) {
   if (!std::isfinite(v)) return "null";

@@ -45,7 +45,7 @@ struct AccuracyPreset {
   bool code_stated = false;
 
   /// The true range noise [m] (one sigma at every range in these presets).
-  [[nodiscard]] double true_sigma_m() const { return sensor.range_sigma_m; }
+  [[nodiscard]] double true_sigma_m() const { return sensor.range_noise_m; }
   [[nodiscard]] bool has_dropouts() const {
     return sensor.dropout_probability > 0.0 || sensor.mixed_pixel_probability > 0.0;
   }
@@ -56,7 +56,7 @@ struct AccuracyPreset {
 inline sim::SimSensorParams SickLike(double sigma_m) {
   sim::SimSensorParams p = sim::SickPls();
   p.name = "SICK-like";
-  p.range_sigma_m = p.far_range_sigma_m = sigma_m;
+  p.range_noise_m = p.far_range_noise_m = sigma_m;
   return p;
 }
 
@@ -66,7 +66,7 @@ inline sim::SimSensorParams SickLike(double sigma_m) {
 inline sim::SimSensorParams HokuyoLike(double sigma_m) {
   sim::SimSensorParams p = sim::HokuyoUtm30lx();
   p.name = "Hokuyo-like";
-  p.range_sigma_m = p.far_range_sigma_m = sigma_m;
+  p.range_noise_m = p.far_range_noise_m = sigma_m;
   return p;
 }
 

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "navmap/geometry/angles.hpp"
 #include "navmap/live/cola.hpp"
 #include "navmap/live/lms2xx.hpp"
 
@@ -21,7 +22,7 @@ using navmap::live::Lms2xxParserParams;
 using Bytes = std::vector<std::uint8_t>;
 using SteadyClock = std::chrono::steady_clock;
 
-constexpr double kPi = 3.14159265358979323846;
+using navmap::kPi;
 
 // The 8 bytes of ../shared/repro/colab_resync_pattern_64KiB.bin, repeated: every 8 bytes a
 // CoLa B header with a 1 MiB length (the default limit), which swallows the next 131072 headers.

@@ -14,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "navmap/geometry/angles.hpp"
 #include "navmap/live/lms2xx.hpp"
 #include "navmap/sim/simulator.hpp"
 #include "navmap/sim/world.hpp"
@@ -34,8 +35,8 @@ using navmap::live::ScanHeader;
 using navmap::live::StreamCallbacks;
 using Bytes = std::vector<std::uint8_t>;
 
-inline constexpr double kPi = 3.14159265358979323846;
-inline constexpr double kDeg = kPi / 180.0;
+using navmap::kDeg;
+using navmap::kPi;
 
 inline double UnitM(Lms2xxUnit unit) { return unit == Lms2xxUnit::kCentimetre ? 0.01 : 0.001; }
 // Longest range the unit can carry in 13 bits (with a margin), used as the sensor's max range.

@@ -16,7 +16,7 @@
 namespace navmap::test {
 
 inline sim::SimSensorParams NoiseFree(sim::SimSensorParams p) {
-  p.range_sigma_m = p.far_range_sigma_m = 0.0;
+  p.range_noise_m = p.far_range_noise_m = 0.0;
   return p;
 }
 

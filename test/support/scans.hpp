@@ -5,11 +5,10 @@
 #include <limits>
 #include <vector>
 
+#include "navmap/geometry/angles.hpp"
 #include "navmap/scan/scan.hpp"
 
 namespace navmap::test {
-
-constexpr double kPi = 3.14159265358979323846;
 
 /// A SICK-like 361-beam scan over 180 deg of the inside of an axis-aligned box:
 /// x = `ahead_m` in front, y = +/-`side_m` to the sides. Corners at beams 113 and 247 for the

@@ -32,6 +32,7 @@
 #include <cmath>
 #include <vector>
 
+#include "navmap/geometry/angles.hpp"
 #include "navmap/geometry/line.hpp"
 #include "navmap/scan/scan.hpp"
 #include "navmap/segmentation/segment.hpp"
@@ -39,7 +40,6 @@
 namespace navmap::test {
 
 struct TextbookSplitMergeParams {
-  static constexpr double kPi = 3.14159265358979323846;
 
   /// Split / merge threshold at every range [m]: max(split_threshold_m, noise_sigmas * sigma).
   double split_threshold_m = 0.05;
@@ -164,7 +164,6 @@ class TextbookSplitMerge {
     const double alpha = 0.5 * std::atan2(-2.0 * sxy, syy - sxx);
     const double rho = mean.x() * std::cos(alpha) + mean.y() * std::sin(alpha);
     Tls fit;
-    constexpr double kPi = TextbookSplitMergeParams::kPi;
     fit.line = rho >= 0.0 ? Line::FromPolar(alpha, rho) : Line::FromPolar(alpha + kPi, -rho);
     for (int i = s.first; i <= s.last; ++i) {
       fit.max_residual_m =

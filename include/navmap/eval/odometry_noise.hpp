@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "navmap/error.hpp"
+#include "navmap/geometry/angles.hpp"
 #include "navmap/eval/trajectory.hpp"
 
 namespace navmap::eval {
@@ -42,7 +43,7 @@ struct OdometryNoiseParams {
   /// Relative error of every translation (0.01: odometry reads 1 % long); finite, > -1.
   double scale_error = 0.01;
   /// Heading drift per metre travelled [rad/m] (default 0.1 deg/m, counter-clockwise); finite.
-  double heading_drift_rad_per_m = 0.1 * 3.14159265358979323846 / 180.0;
+  double heading_drift_rad_per_m = 0.1 * kPi / 180.0;
   /// Steps shorter than this have no bearing for the variances (see the file comment) [m];
   /// finite and >= 0.
   double min_bearing_step_m = 0.01;

@@ -6,11 +6,12 @@
 #include <Eigen/Core>
 #include <cmath>
 
+#include "navmap/geometry/angles.hpp"
+
 namespace navmap {
 
 /// Wraps an angle into (-pi, pi].
 inline double WrapAngle(double angle_rad) {
-  constexpr double kPi = 3.14159265358979323846;
   double a = std::fmod(angle_rad + kPi, 2.0 * kPi);
   if (a <= 0.0) a += 2.0 * kPi;
   return a - kPi;

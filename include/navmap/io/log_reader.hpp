@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "navmap/error.hpp"
+#include "navmap/geometry/angles.hpp"
 #include "navmap/limits.hpp"
 #include "navmap/params/table.hpp"
 #include "navmap/scan/range_noise.hpp"
@@ -57,7 +58,7 @@ struct params::Table<io::SensorOverrides> {
       params::OptionalNumber("range_noise_m", &O::range_noise_m, "m",
                              R::Ge(kMinRangeNoiseM).Le(kMaxRangeNoiseM), "1-sigma range noise"),
       params::OptionalNumber("fov_rad", &O::fov_rad, "rad",
-                             R::Gt(0).Le(2 * 3.14159265358979323846, "2 pi"),
+                             R::Gt(0).Le(2 * kPi, "2 pi"),
                              "field of view of FLASER/RLASER scans"));
 };
 }  // namespace navmap

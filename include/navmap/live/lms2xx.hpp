@@ -62,6 +62,7 @@
 #include <vector>
 
 #include "navmap/error.hpp"
+#include "navmap/geometry/angles.hpp"
 #include "navmap/geometry/pose2.hpp"
 #include "navmap/live/scan_stream.hpp"
 #include "navmap/params/table.hpp"
@@ -155,7 +156,7 @@ struct params::Table<live::Lms2xxParserParams> {
   using R = params::Range<L>;
   static constexpr auto kFields = std::make_tuple(
       params::Number("angle_step_rad", &L::angle_step_rad, "rad",
-                     R::Ge(0).Le(3.14159265358979323846, "pi"),
+                     R::Ge(0).Le(kPi, "pi"),
                      "angle between beams; 0 infers it from the count"),
       params::Number("max_telegram_bytes", &L::max_telegram_bytes, "bytes",
                      R::Ge(8).Le(static_cast<double>(live::kLms2xxMaxFrameBytes)),

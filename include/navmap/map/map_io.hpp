@@ -33,7 +33,7 @@
 ///                                        // mutual (segments[3].end_link == 0)
 ///      "fit": {"n": 812, "mean": [x, y],  // refit state: count, centroid and centred scatter
 ///              "sxx": 41.2, "syy": 0.3, "sxy": -3.5,  // sums of every merged point
-///              "sigma_m": 0.05,          // range sigma of the sensors that saw it
+///              "sigma_m": 0.05,          // range noise of the sensors that saw it
 ///              "end_counts": [12, 0],    // unblocked views averaged into start / end (<= 50)
 ///              "contradictions": 0}}     // scans that contradicted it (negative evidence)
 ///   ],

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "navmap/error.hpp"
+#include "navmap/geometry/angles.hpp"
 #include "navmap/geometry/line_fit.hpp"
 #include "navmap/geometry/pose2.hpp"
 #include "navmap/limits.hpp"
@@ -92,8 +93,6 @@ struct MapMemory {
 };
 
 struct MapParams {
-  static constexpr double kDeg = 3.14159265358979323846 / 180.0;
-
   // The main gates of merging, polygons, the index and Classify; their refinements below.
   /// Merging (paper section 7): max angle between the oriented lines of a match [rad], in
   /// (0, pi/2); widened for uncertain lines, see merge_angle_sigmas.
@@ -174,9 +173,8 @@ struct params::Table<MapParams> {
   static constexpr const char* kName = "MapParams";
   using M = MapParams;
   using R = params::Range<M>;
-  static constexpr double kHalfPi = 1.5707963267948966;
   static constexpr auto kFields = std::make_tuple(
-      params::Number("merge_angle_rad", &M::merge_angle_rad, "rad", R::Gt(0).Lt(kHalfPi, "pi/2"),
+      params::Number("merge_angle_rad", &M::merge_angle_rad, "rad", R::Gt(0).Lt(kPi / 2, "pi/2"),
                      "max angle between the oriented lines of a merge"),
       params::Number("merge_offset_m", &M::merge_offset_m, "m", R::Gt(0),
                      "max distance of the shorter segment's ends from the longer one's line"),
@@ -195,14 +193,14 @@ struct params::Table<MapParams> {
       params::Number("merge_angle_sigmas", &M::merge_angle_sigmas, "1", R::Ge(0),
                      "the angle gate widens to this many sigmas of the lines' angles"),
       params::Number("merge_max_angle_rad", &M::merge_max_angle_rad, "rad",
-                     R::GeField(&M::merge_angle_rad, "merge_angle_rad").Lt(kHalfPi, "pi/2"),
+                     R::GeField(&M::merge_angle_rad, "merge_angle_rad").Lt(kPi / 2, "pi/2"),
                      "... but never beyond this"),
       params::Number("end_window_m", &M::end_window_m, "m", R::Gt(0),
                      "an observed end this near a map end is that end seen again"),
       params::Number("new_max_angle_sigma_rad", &M::new_max_angle_sigma_rad, "rad", R::Gt(0),
                      "scan segments of a larger angle sigma never start a map segment"),
       params::Number("corner_min_angle_rad", &M::corner_min_angle_rad, "rad",
-                     R::Gt(0).Le(kHalfPi, "pi/2"), "least angle between segments at a corner"),
+                     R::Gt(0).Le(kPi / 2, "pi/2"), "least angle between segments at a corner"),
       params::Number("occlusion_jump_m", &M::occlusion_jump_m, "m", R::Gt(0),
                      "least range jump to a neighbouring beam that makes a depth jump"),
       params::Number("see_through_margin_m", &M::see_through_margin_m, "m", R::Gt(0),

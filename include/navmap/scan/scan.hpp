@@ -187,10 +187,10 @@ struct Scan {
   }
 
   /// Whether a pose is finite, within limits::kMaxCoordinateM and kMaxHeadingRad.
-  [[nodiscard]] static bool PoseWithinLimits(const Pose2& T) {
-    return limits::Within(T.x(), limits::kMaxCoordinateM) &&
-           limits::Within(T.y(), limits::kMaxCoordinateM) &&
-           limits::Within(T.theta(), limits::kMaxHeadingRad);
+  [[nodiscard]] static bool PoseWithinLimits(const Pose2& T_a_b) {
+    return limits::Within(T_a_b.x(), limits::kMaxCoordinateM) &&
+           limits::Within(T_a_b.y(), limits::kMaxCoordinateM) &&
+           limits::Within(T_a_b.theta(), limits::kMaxHeadingRad);
   }
 
  private:
@@ -199,9 +199,9 @@ struct Scan {
     std::snprintf(text, sizeof text, "%.9g", v);
     return text;
   }
-  static std::string PoseProblem(const char* name, const Pose2& T) {
-    return std::string(name) + " (" + Number(T.x()) + ", " + Number(T.y()) + ", " +
-           Number(T.theta()) +
+  static std::string PoseProblem(const char* name, const Pose2& T_a_b) {
+    return std::string(name) + " (" + Number(T_a_b.x()) + ", " + Number(T_a_b.y()) + ", " +
+           Number(T_a_b.theta()) +
            ") is not finite or beyond limits::kMaxCoordinateM / limits::kMaxHeadingRad";
   }
   /// A beam's angle lies within two turns of the x axis (a field of view of at most

@@ -99,8 +99,8 @@ class IepfSegmenter {
     const std::size_t n = pts.range_m.size();
     inv_split_.resize(n);
     merge_.resize(n);
-    const ScanThreshold split = ScanThreshold::For(params_.distance, pts.sigma_m);
-    const ScanThreshold merge = ScanThreshold::For(params_.merge_distance, pts.sigma_m);
+    const ScanThreshold split = ScanThreshold::For(params_.distance, pts.range_noise_m);
+    const ScanThreshold merge = ScanThreshold::For(params_.merge_distance, pts.range_noise_m);
     const double* r = pts.range_m.data();
     double* inv_split = inv_split_.data();
     double* merge_m = merge_.data();
@@ -128,7 +128,7 @@ class IepfSegmenter {
   // Runs: cut at gaps beyond the breakpoint bound (across dropouts too).
   void FindRuns(const ScanPoints& pts, std::vector<PointRange>& runs) {
     runs.clear();
-    gap_.Update(params_.breakpoint, pts.dphi_rad, pts.sigma_m);
+    gap_.Update(params_.breakpoint, pts.dphi_rad, pts.range_noise_m);
     gap_.LinkAll(pts, run_finder_.Links(pts.size()));
     run_finder_.AppendRuns(runs);
   }

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "navmap/error.hpp"
+#include "navmap/geometry/angles.hpp"
 #include "navmap/params/table.hpp"
 
 namespace navmap {
@@ -44,8 +45,8 @@ struct RangeThreshold {
   double per_range = 0.0;     ///< growth per metre of range [m/m], >= 0
   double noise_sigmas = 3.0;  ///< floor, in range-noise sigmas of the scan's sensor [1], >= 0
 
-  [[nodiscard]] double At(double range_m, double sigma_m) const {
-    return std::max(base_m + per_range * range_m, noise_sigmas * sigma_m);
+  [[nodiscard]] double At(double range_m, double range_noise_m) const {
+    return std::max(base_m + per_range * range_m, noise_sigmas * range_noise_m);
   }
 
   /// Appends every broken rule, the fields named `prefix.<field>`.
@@ -75,8 +76,8 @@ struct ScanThreshold {
   double per_range = 0.0;
   double floor_m = 0.0;  ///< noise_sigmas * sigma
 
-  static ScanThreshold For(const RangeThreshold& t, double sigma_m) {
-    return {t.base_m, t.per_range, t.noise_sigmas * sigma_m};
+  static ScanThreshold For(const RangeThreshold& t, double range_noise_m) {
+    return {t.base_m, t.per_range, t.noise_sigmas * range_noise_m};
   }
   [[nodiscard]] double At(double range_m) const {
     return std::max(base_m + per_range * range_m, floor_m);
@@ -90,12 +91,12 @@ struct ScanThreshold {
 /// angular gap, so a dropout ends a segment only where the gap is too wide (GapBound).
 struct BreakpointParams {
   bool enabled = true;  ///< apply the rule at all; off: invalid beams always end a segment
-  double lambda_rad = 10.0 * 3.14159265358979323846 / 180.0;  ///< worst incidence angle, (dphi, pi/2]
+  double lambda_rad = 10.0 * kPi / 180.0;  ///< worst incidence angle, (dphi, pi/2]
   double sigma_m = 0.0;              ///< range noise [m]; 0 takes the scan's SensorModel::range_noise_m
 
   /// The largest gap allowed after a point at range r, for beams dphi apart (dphi < lambda).
-  [[nodiscard]] double MaxGap(double range_m, double dphi_rad, double sensor_sigma_m) const {
-    const double sigma = sigma_m > 0.0 ? sigma_m : sensor_sigma_m;
+  [[nodiscard]] double MaxGap(double range_m, double dphi_rad, double sensor_range_noise_m) const {
+    const double sigma = sigma_m > 0.0 ? sigma_m : sensor_range_noise_m;
     return range_m * std::sin(dphi_rad) / std::sin(lambda_rad - dphi_rad) + 3.0 * sigma;
   }
 

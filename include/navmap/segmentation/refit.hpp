@@ -96,8 +96,8 @@ struct RefitWork {
 struct TrimLimits {
   double noise_m = 0.0;  ///< post.trim_sigmas * sigma
   ScanThreshold threshold;
-  static TrimLimits For(const PostParams& post, const RangeThreshold& t, double sigma_m) {
-    return {post.trim_sigmas * sigma_m, ScanThreshold::For(t, sigma_m)};
+  static TrimLimits For(const PostParams& post, const RangeThreshold& t, double range_noise_m) {
+    return {post.trim_sigmas * range_noise_m, ScanThreshold::For(t, range_noise_m)};
   }
   [[nodiscard]] double At(double range_m) const { return std::max(noise_m, threshold.At(range_m)); }
 };
@@ -155,7 +155,7 @@ inline bool FinishStage(const ScanPoints& pts, const PostParams& post, const Ref
   // Point noise: the sensor's, or the residual scatter if that is larger (model misfit).
   const double dof = std::max(1, s.num_points - 2);
   const double sigma2 =
-      std::max(pts.sigma_m * pts.sigma_m, w.moments.SquaredResidualSum(w.line) / dof);
+      std::max(pts.range_noise_m * pts.range_noise_m, w.moments.SquaredResidualSum(w.line) / dof);
   s.covariance = w.moments.Covariance(w.line, sigma2);
   ++diag.segments;
   diag.points_in_segments += s.num_points;
@@ -181,7 +181,7 @@ inline bool RefitSegmentInto(const ScanPoints& pts, PointRange range, const Post
   w.range = range;
   detail::FitStage(pts, w);
   if (post.trim_mixed_pixels) {
-    const auto limits = detail::TrimLimits::For(post, threshold, pts.sigma_m);
+    const auto limits = detail::TrimLimits::For(post, threshold, pts.range_noise_m);
     for (int pass = 0; pass < 2; ++pass) detail::TrimPass(pts, limits, w, diag);
   }
   return detail::FinishStage(pts, post, w, diag, s);
@@ -219,7 +219,7 @@ void RefitEach(const ScanPoints& pts, std::size_t count, ToPoints&& range_of,
   diag.beams = pts.num_beams;
   diag.invalid_beams = pts.invalid;
   diag.candidates = static_cast<long>(count);
-  const auto limits = detail::TrimLimits::For(post, threshold, pts.sigma_m);
+  const auto limits = detail::TrimLimits::For(post, threshold, pts.range_noise_m);
   constexpr int kBlock = 16;
   detail::RefitWork block[kBlock];
   std::size_t next = 0;

@@ -65,9 +65,10 @@ class GapBound {
   /// tested too (SEF's range-difference rule joins them by range alone, but bridges a dropout
   /// only within the bound). The factors are worked out again only when the beam spacing or
   /// lambda change (the noise may change from scan to scan).
-  void Update(const BreakpointParams& p, double dphi_rad, double sensor_sigma_m,
+  void Update(const BreakpointParams& p, double dphi_rad, double sensor_range_noise_m,
               bool test_neighbours = true) {
-    offset_m_ = 3.0 * (p.sigma_m > 0.0 ? p.sigma_m : sensor_sigma_m);  // may change every scan
+    // may change every scan
+    offset_m_ = 3.0 * (p.sigma_m > 0.0 ? p.sigma_m : sensor_range_noise_m);
     const bool on = p.enabled && dphi_rad > 0.0;
     if (ready_ && on == on_ && p.lambda_rad == lambda_rad_ && dphi_rad == dphi_rad_ &&
         test_neighbours == test_neighbours_) {

@@ -42,7 +42,7 @@ struct ScanPoints {
   std::vector<int> dropouts;        ///< the points j >= 1 with invalid beams between j-1 and j
   int num_beams = 0;                ///< beams of the scan, valid or not
   double dphi_rad = 0.0;            ///< beam spacing
-  double sigma_m = 0.05;            ///< range noise of the sensor
+  double range_noise_m = 0.05;      ///< range noise of the sensor [m]
   BeamCounts invalid;               ///< invalid beams, by reason
 
   /// The number of points (valid beams).
@@ -81,12 +81,12 @@ class ScanPreprocessor {
     points_.num_beams = static_cast<int>(n);
     points_.dphi_rad = scan.sensor.angular_resolution_rad;
     if (points_.dphi_rad <= 0.0 && n > 1) points_.dphi_rad = std::abs(angles_[1] - angles_[0]);
-    points_.sigma_m = scan.sensor.range_noise_m;
-    if (!(points_.sigma_m > 0.0)) {
+    points_.range_noise_m = scan.sensor.range_noise_m;
+    if (!(points_.range_noise_m > 0.0)) {
       // Not stated by the log: estimated from this scan's data. A scan too small or too
       // cluttered for an estimate (it returns 0) gets kFallbackRangeNoiseM, 1 cm.
-      points_.sigma_m = EstimateRangeNoise(scan, scratch_);
-      if (!(points_.sigma_m > 0.0)) points_.sigma_m = kFallbackRangeNoiseM;
+      points_.range_noise_m = EstimateRangeNoise(scan, scratch_);
+      if (!(points_.range_noise_m > 0.0)) points_.range_noise_m = kFallbackRangeNoiseM;
     }
     points_.invalid = CountInvalid(scan.status.data(), n);
     return points_;

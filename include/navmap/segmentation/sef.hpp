@@ -33,8 +33,8 @@ class SefRule {
     borges_aldon_ = p_.rule == JumpRule::kBorgesAldon;
     // The range-difference rule joins neighbouring beams by range alone; a dropout is bridged
     // only within the breakpoint bound, and then the range rule applies across it.
-    gap_.Update(p_.breakpoint, pts.dphi_rad, pts.sigma_m, borges_aldon_);
-    jump_ = ScanThreshold::For(p_.jump, pts.sigma_m);
+    gap_.Update(p_.breakpoint, pts.dphi_rad, pts.range_noise_m, borges_aldon_);
+    jump_ = ScanThreshold::For(p_.jump, pts.range_noise_m);
   }
   void Start(const ScanPoints& /*pts*/, int /*j*/) {}
   [[nodiscard]] bool Accept(const ScanPoints& pts, int j) const {

@@ -93,7 +93,8 @@ class SuccessiveSegmenter {
     stream_.invalid = BeamCounts{};
     stream_.dphi_rad = sensor.angular_resolution_rad;
     // Not stated: no scan to estimate it from yet, so the fallback of ScanPreprocessor.
-    stream_.sigma_m = sensor.range_noise_m > 0.0 ? sensor.range_noise_m : kFallbackRangeNoiseM;
+    stream_.range_noise_m =
+        sensor.range_noise_m > 0.0 ? sensor.range_noise_m : kFallbackRangeNoiseM;
     stream_diag_ = SegmentationDiagnostics{};
     open_ = false;
     prepared_ = false;

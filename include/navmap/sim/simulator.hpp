@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "navmap/error.hpp"
+#include "navmap/geometry/angles.hpp"
 #include "navmap/geometry/line.hpp"
 #include "navmap/geometry/pose2.hpp"
 #include "navmap/params/table.hpp"
@@ -41,9 +42,9 @@ struct SimSensorParams {
   double angle_increment_rad = kPi / 360;  ///< angle between beams [rad], > 0; FOV <= 2 pi
   double min_range_m = 0.07;           ///< readings below are invalid [m], >= 0
   double max_range_m = 50.0;           ///< farthest echo [m], > min_range_m
-  double range_sigma_m = 0.05;         ///< 1-sigma range noise up to far_range_m [m], >= 0
-  double far_range_m = 1e9;            ///< range beyond which far_range_sigma_m applies [m], > 0
-  double far_range_sigma_m = 0.05;     ///< 1-sigma range noise beyond far_range_m [m], >= 0
+  double range_noise_m = 0.05;         ///< 1-sigma range noise up to far_range_m [m], >= 0
+  double far_range_m = 1e9;            ///< range beyond which far_range_noise_m applies [m], > 0
+  double far_range_noise_m = 0.05;     ///< 1-sigma range noise beyond far_range_m [m], >= 0
   double dropout_probability = 0.0;    ///< chance that a beam on a wall returns no echo, [0, 1]
   double mixed_pixel_probability = 0.0;  ///< chance that a beam at a depth jump blends, [0, 1]
   double mixed_pixel_min_jump_m = 0.3;   ///< true-range jump that makes a depth jump [m], > 0
@@ -54,12 +55,12 @@ struct SimSensorParams {
 
   /// Every broken rule, one Violation per field ("SimSensorParams.<field>").
   [[nodiscard]] std::vector<Violation> Validate() const;
-  /// The SensorModel of the produced scans; range_noise_m is range_sigma_m, at least 1 mm
+  /// The SensorModel of the produced scans: range_noise_m as here, at least 1 mm
   /// (SensorModel wants > 0, also for noise-free simulation).
   [[nodiscard]] SensorModel Model() const;
   /// The 1-sigma range noise at true range `range_m`.
   [[nodiscard]] double SigmaAt(double range_m) const {
-    return range_m > far_range_m ? far_range_sigma_m : range_sigma_m;
+    return range_m > far_range_m ? far_range_noise_m : range_noise_m;
   }
 };
 
@@ -76,17 +77,17 @@ struct params::Table<sim::SimSensorParams> {
   static constexpr auto kFields = std::make_tuple(
       params::Number("num_beams", &P::num_beams, "count", R::Ge(1), "beams per scan"),
       params::Number("start_angle_rad", &P::start_angle_rad, "rad",
-                     R::Ge(-2 * sim::kPi, "-2 pi").Le(2 * sim::kPi, "2 pi"), "angle of beam 0"),
+                     R::Ge(-2 * kPi, "-2 pi").Le(2 * kPi, "2 pi"), "angle of beam 0"),
       params::Number("angle_increment_rad", &P::angle_increment_rad, "rad", R::Gt(0),
                      "angle between beams"),
       params::Number("min_range_m", &P::min_range_m, "m", R::Ge(0), "readings below are invalid"),
       params::Number("max_range_m", &P::max_range_m, "m", R::GtField(&P::min_range_m, "min_range_m"),
                      "farthest echo"),
-      params::Number("range_sigma_m", &P::range_sigma_m, "m", R::Ge(0),
+      params::Number("range_noise_m", &P::range_noise_m, "m", R::Ge(0),
                      "1-sigma range noise up to far_range_m"),
       params::Number("far_range_m", &P::far_range_m, "m", R::Gt(0),
-                     "range beyond which far_range_sigma_m applies"),
-      params::Number("far_range_sigma_m", &P::far_range_sigma_m, "m", R::Ge(0),
+                     "range beyond which far_range_noise_m applies"),
+      params::Number("far_range_noise_m", &P::far_range_noise_m, "m", R::Ge(0),
                      "1-sigma range noise beyond far_range_m"),
       params::Number("dropout_probability", &P::dropout_probability, "1", R::Ge(0).Le(1),
                      "chance that a beam on a wall returns no echo"),

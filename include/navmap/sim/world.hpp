@@ -18,11 +18,10 @@
 #include <vector>
 
 #include "navmap/error.hpp"
+#include "navmap/geometry/angles.hpp"
 #include "navmap/geometry/pose2.hpp"
 
 namespace navmap::sim {
-
-inline constexpr double kPi = 3.14159265358979323846;
 
 namespace detail {
 /// A value printed for a Violation (shortest round-trip-ish form).

@@ -77,13 +77,14 @@ class FrameTree {
  public:
   enum class Lookup { kFound, kWait, kNone };
 
-  void AddFixed(const std::string& parent, const std::string& child, const Pose2& T) {
+  void AddFixed(const std::string& parent, const std::string& child, const Pose2& T_parent_child) {
     Edge& e = edges_[child];
     e.parent = parent;
     e.fixed = true;
-    e.samples.assign(1, {0, T});
+    e.samples.assign(1, {0, T_parent_child});
   }
-  void AddMoving(const std::string& parent, const std::string& child, std::int64_t t_ns, const Pose2& T) {
+  void AddMoving(const std::string& parent, const std::string& child, std::int64_t t_ns,
+                 const Pose2& T_parent_child) {
     Edge& e = edges_[child];
     if (e.fixed && e.parent == parent) return;  // a static transform also sent on /tf
     if (e.parent != parent) e.samples.clear();  // the frame moved to another parent
@@ -91,10 +92,10 @@ class FrameTree {
     e.fixed = false;
     if (!e.samples.empty() && t_ns < e.samples.back().first) return;  // out of order: dropped
     if (!e.samples.empty() && t_ns == e.samples.back().first) {
-      e.samples.back().second = T;
+      e.samples.back().second = T_parent_child;
       return;
     }
-    e.samples.emplace_back(t_ns, T);
+    e.samples.emplace_back(t_ns, T_parent_child);
     if (e.samples.size() > kMaxSamplesPerEdge) e.samples.pop_front();
   }
 
@@ -102,11 +103,11 @@ class FrameTree {
   /// t_ns yet (with `final`, the latest up to kOdometryHoldNs before is taken instead).
   Lookup Find(const std::string& ancestor, const std::string& child, std::int64_t t_ns, bool final,
               Pose2& out) const {
-    Pose2 T;  // T_frame_child, frame walking up from the child
+    Pose2 T_frame_child;  // frame walking up from the child
     std::string frame = child;
     for (int hop = 0; hop <= kMaxFrameHops; ++hop) {
       if (frame == ancestor) {
-        out = T;
+        out = T_frame_child;
         return Lookup::kFound;
       }
       const auto it = edges_.find(frame);
@@ -114,7 +115,7 @@ class FrameTree {
       Pose2 step;
       const Lookup r = At(it->second, t_ns, final, step);
       if (r != Lookup::kFound) return r;
-      T = step * T;
+      T_frame_child = step * T_frame_child;
       frame = it->second.parent;
     }
     return Lookup::kNone;
@@ -434,10 +435,10 @@ class BagReader final : public LogReader {
     const std::string base = base_frame_.empty() ? "base_link" : base_frame_;
     if (!odom_topic_.empty()) {
       const std::string odom = odom_frame_.empty() ? "odom" : odom_frame_;
-      Pose2 T;
-      switch (frames_.Find(odom, base, p.stamp_ns, final, T)) {
+      Pose2 T_odom_robot;
+      switch (frames_.Find(odom, base, p.stamp_ns, final, T_odom_robot)) {
         case FrameTree::Lookup::kWait: return false;
-        case FrameTree::Lookup::kFound: p.scan.T_odom_robot = T; break;
+        case FrameTree::Lookup::kFound: p.scan.T_odom_robot = T_odom_robot; break;
         case FrameTree::Lookup::kNone: break;  // no odometry for this scan
       }
     }
