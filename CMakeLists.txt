@@ -83,6 +83,7 @@ add_library(navmap
   src/io/svg.cpp
   src/params/config.cpp
   src/live/cola_parser.cpp
+  src/live/lmd_decoder.cpp
   src/live/cola_encoder.cpp
   src/live/lms2xx_parser.cpp
   src/live/lms2xx_encoder.cpp

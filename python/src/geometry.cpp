@@ -29,13 +29,13 @@ std::string PoseRepr(const Pose2& p) {
          std::string(py::repr(py::float_(p.theta()))) + ")";
 }
 
-/// Points (N, 2) mapped by T.
-py::object TransformPoints(const Pose2& T, const py::handle& points) {
+/// Points (N, 2) mapped by T_a_b.
+py::object TransformPoints(const Pose2& T_a_b, const py::handle& points) {
   py::ssize_t rows = 0;
   const std::vector<double> p = DoubleRows(points, 2, "points", rows);
   std::vector<double> out(p.size());
   for (py::ssize_t i = 0; i < rows; ++i) {
-    const Eigen::Vector2d q = T * Eigen::Vector2d(p[2 * i], p[2 * i + 1]);
+    const Eigen::Vector2d q = T_a_b * Eigen::Vector2d(p[2 * i], p[2 * i + 1]);
     out[2 * i] = q.x();
     out[2 * i + 1] = q.y();
   }
@@ -139,6 +139,37 @@ py::object ValidArray(const Scan& s) {
   return out;
 }
 
+/// Scan.uniform: evenly spaced beams.
+Scan UniformScan(double start_angle_rad, double increment_rad, const py::handle& ranges,
+                 const SensorModel& sensor, double stamp_s, std::optional<Pose2> odometry,
+                 const Pose2& sensor_pose) {
+  Scan s = Scan::FromUniform(start_angle_rad, increment_rad, Doubles(ranges, "ranges"), sensor);
+  s.stamp_s = stamp_s;
+  s.T_odom_robot = odometry;
+  s.T_robot_sensor = sensor_pose;
+  return s;
+}
+
+/// Scan.points: the valid beams as points (N, 2), sensor frame.
+py::object ValidPoints(const Scan& s) {
+  std::vector<double> xy;
+  xy.reserve(2 * s.size());
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (!s.valid(i)) continue;
+    const Eigen::Vector2d p = s.Point(i);
+    xy.push_back(p.x());
+    xy.push_back(p.y());
+  }
+  return DoubleArray(xy.data(), static_cast<py::ssize_t>(xy.size() / 2), 2);
+}
+
+std::string ScanRepr(const Scan& s) {
+  long valid = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) valid += s.valid(i) ? 1 : 0;
+  return "<navmap.Scan " + std::to_string(s.size()) + " beams (" + std::to_string(valid) +
+         " valid), stamp " + std::string(py::repr(py::float_(s.stamp_s))) + ">";
+}
+
 void BindScan(py::module_& m) {
   py::class_<Scan>(m, "Scan",
                    "One 2D laser scan in the sensor frame (x forward, y left, angles "
@@ -149,21 +180,11 @@ void BindScan(py::module_& m) {
            "source"_a = "",
            "From arrays of ranges [m] and angles [rad] (increasing); every beam is classified "
            "against `sensor`. `odometry` is T_odom_robot, `sensor_pose` T_robot_sensor.")
-      .def_static(
-          "uniform",
-          [](double start_angle_rad, double increment_rad, const py::handle& ranges,
-             const SensorModel& sensor, double stamp_s, std::optional<Pose2> odometry,
-             const Pose2& sensor_pose) {
-            Scan s = Scan::FromUniform(start_angle_rad, increment_rad, Doubles(ranges, "ranges"),
-                                       sensor);
-            s.stamp_s = stamp_s;
-            s.T_odom_robot = odometry;
-            s.T_robot_sensor = sensor_pose;
-            return s;
-          },
-          "start_angle_rad"_a, "increment_rad"_a, "ranges"_a, "sensor"_a = SensorModel(),
-          "stamp_s"_a = 0.0, "odometry"_a = py::none(), "sensor_pose"_a = Pose2(),
-          "Evenly spaced beams; a sensor model without angular resolution takes the increment.")
+      .def_static("uniform", &UniformScan, "start_angle_rad"_a, "increment_rad"_a, "ranges"_a,
+                  "sensor"_a = SensorModel(), "stamp_s"_a = 0.0, "odometry"_a = py::none(),
+                  "sensor_pose"_a = Pose2(),
+                  "Evenly spaced beams; a sensor model without angular resolution takes the "
+                  "increment.")
       .def_property_readonly(
           "ranges", [](const Scan& s) { return DoubleArray(s.ranges_m); },
           "the ranges [m] (a copy)")
@@ -177,20 +198,7 @@ void BindScan(py::module_& m) {
       .def(
           "status_of", [](const Scan& s, std::size_t i) { return StatusText(s.status.at(i)); },
           "beam"_a, "The status of one beam as text ('valid', 'max_range', ...).")
-      .def(
-          "points",
-          [](const Scan& s) {
-            std::vector<double> xy;
-            xy.reserve(2 * s.size());
-            for (std::size_t i = 0; i < s.size(); ++i) {
-              if (!s.valid(i)) continue;
-              const Eigen::Vector2d p = s.Point(i);
-              xy.push_back(p.x());
-              xy.push_back(p.y());
-            }
-            return DoubleArray(xy.data(), static_cast<py::ssize_t>(xy.size() / 2), 2);
-          },
-          "The valid beams as points (N, 2) in the sensor frame.")
+      .def("points", &ValidPoints, "The valid beams as points (N, 2) in the sensor frame.")
       .def_readwrite("stamp_s", &Scan::stamp_s, "acquisition time [s]")
       .def_readwrite("odometry", &Scan::T_odom_robot,
                      "T_odom_robot, the robot's odometry pose, or None")
@@ -203,12 +211,7 @@ void BindScan(py::module_& m) {
       .def("__len__", &Scan::size)
       .def("__copy__", [](const Scan& s) { return s; })
       .def("__deepcopy__", [](const Scan& s, const py::object&) { return s; })
-      .def("__repr__", [](const Scan& s) {
-        long valid = 0;
-        for (std::size_t i = 0; i < s.size(); ++i) valid += s.valid(i) ? 1 : 0;
-        return "<navmap.Scan " + std::to_string(s.size()) + " beams (" + std::to_string(valid) +
-               " valid), stamp " + std::string(py::repr(py::float_(s.stamp_s))) + ">";
-      });
+      .def("__repr__", &ScanRepr);
 }
 
 }  // namespace

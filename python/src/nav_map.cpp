@@ -129,6 +129,28 @@ void BindQueries(py::class_<NavMap>& cls) {
           "Chains of segment ids connected at corners; a closed one repeats its first id.");
 }
 
+/// NavMap's file input and output: JSON (save, load, to_json, from_json) and SVG.
+void BindFiles(py::class_<NavMap>& cls) {
+  cls.def(
+      "save", [](const NavMap& map, const std::string& path) { SaveMap(map, path); }, "path"_a,
+      "Writes the map as JSON (docs/map_format.md).");
+  cls.def_static("load", &LoadMap, "path"_a, py::call_guard<py::gil_scoped_release>(),
+                 "Reads a map written by save(); a bad file raises ParseError naming the file, "
+                 "the line and the field.");
+  cls.def("to_json", &MapToJson);
+  cls.def_static("from_json", &MapFromJson, "json"_a, "source"_a = "<string>");
+  cls.def(
+      "save_svg",
+      [](const NavMap& map, const std::string& path, const py::object& trajectory,
+         const py::object& odometry, const std::string& caption) {
+        MapSvgOptions options;
+        options.caption = caption;
+        SaveMapSvg(map, path, Poses(trajectory), Poses(odometry), options);
+      },
+      "path"_a, "trajectory"_a = py::none(), "odometry"_a = py::none(), "caption"_a = "",
+      "Draws the map, the seen-free area and, if given, the trajectories (sequences of Pose2).");
+}
+
 }  // namespace
 
 void BindMap(py::module_& m) {
@@ -164,24 +186,7 @@ void BindMap(py::module_& m) {
           "Merges a corrected scan: its segments (sensor frame, from a segmenter run on `scan`) "
           "placed by T_map_sensor. Returns InsertStats.");
   BindQueries(cls);
-  cls.def(
-      "save", [](const NavMap& map, const std::string& path) { SaveMap(map, path); }, "path"_a,
-      "Writes the map as JSON (docs/map_format.md).");
-  cls.def_static("load", &LoadMap, "path"_a, py::call_guard<py::gil_scoped_release>(),
-                 "Reads a map written by save(); a bad file raises ParseError naming the file, "
-                 "the line and the field.");
-  cls.def("to_json", &MapToJson);
-  cls.def_static("from_json", &MapFromJson, "json"_a, "source"_a = "<string>");
-  cls.def(
-      "save_svg",
-      [](const NavMap& map, const std::string& path, const py::object& trajectory,
-         const py::object& odometry, const std::string& caption) {
-        MapSvgOptions options;
-        options.caption = caption;
-        SaveMapSvg(map, path, Poses(trajectory), Poses(odometry), options);
-      },
-      "path"_a, "trajectory"_a = py::none(), "odometry"_a = py::none(), "caption"_a = "",
-      "Draws the map, the seen-free area and, if given, the trajectories (sequences of Pose2).");
+  BindFiles(cls);
   cls.def("__copy__", [](const NavMap& map) { return NavMap(map); });
   cls.def("__deepcopy__", [](const NavMap& map, const py::object&) { return NavMap(map); });
   cls.def("__repr__", [](const NavMap& map) {

@@ -69,7 +69,8 @@ void BindSegment(py::module_& m) {
       });
 }
 
-void BindResult(py::module_& m) {
+/// BeamCounts and SegmentationDiagnostics: what a segmentation dropped.
+void BindDiagnostics(py::module_& m) {
   py::class_<BeamCounts>(m, "BeamCounts", "Invalid beams, by reason.")
       .def_readonly("not_finite", &BeamCounts::not_finite)
       .def_readonly("non_positive", &BeamCounts::non_positive)
@@ -87,6 +88,10 @@ void BindResult(py::module_& m) {
       .def_readonly("dropped_short", &D::dropped_short)
       .def_readonly("points_dropped", &D::points_dropped)
       .def_readonly("points_trimmed", &D::points_trimmed, "mixed-pixel end points removed");
+}
+
+void BindResult(py::module_& m) {
+  BindDiagnostics(m);
   using R = SegmentationResult;
   py::class_<R>(m, "SegmentationResult",
                 "The segments of one scan in beam order, in the sensor frame, with the "

@@ -1,130 +1,17 @@
 #pragma once
 // Private to src/live: the LMDscandata field machine behind ColaParser. It decodes one frame's
 // payload byte by byte (the command words, then the fields; see include/navmap/live/cola.hpp)
-// and calls the StreamCallbacks as soon as each beam, and then the scan, is complete.
+// and calls the StreamCallbacks as soon as each beam, and then the scan, is complete. The bytes
+// are taken here; each decoded field value goes to the machine in lmd_decoder.cpp.
 
-#include <cmath>
 #include <cstdint>
-#include <cstdio>
-#include <cstring>
 #include <string>
 #include <string_view>
-#include <utility>
 
-#include "deliver_scan.hpp"
-#include "layer_filter.hpp"
-#include "navmap/limits.hpp"
+#include "lmd_fields.hpp"
 #include "navmap/live/cola.hpp"
 
 namespace navmap::live::detail {
-
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kTenThousandthDegRad = kPi / 180.0 / 10000.0;
-
-// The LMDscandata fields, in telegram order.
-enum class Field {
-  kVersion,
-  kDevice,
-  kSerial,
-  kStatus1,
-  kStatus2,
-  kTelegramCounter,
-  kScanCounter,
-  kTimeStartup,
-  kTimeTransmit,
-  kIn1,
-  kIn2,
-  kOut1,
-  kOut2,
-  kReserved,
-  kScanFreq,
-  kMeasFreq,
-  kNumEncoders,
-  kEncPos,
-  kEncSpeed,
-  kNumChannels,
-  kChName,
-  kChScale,
-  kChOffset,
-  kChStart,
-  kChStep,
-  kChCount,
-  kChData,
-  kTail,
-};
-
-// Binary size of a field (CoLa B); channel data size depends on the block.
-inline int BinarySize(Field f, bool eight_bit) {
-  switch (f) {
-    case Field::kStatus1:
-    case Field::kStatus2:
-    case Field::kIn1:
-    case Field::kIn2:
-    case Field::kOut1:
-    case Field::kOut2:
-      return 1;
-    case Field::kSerial:
-    case Field::kTimeStartup:
-    case Field::kTimeTransmit:
-    case Field::kScanFreq:
-    case Field::kMeasFreq:
-    case Field::kEncPos:
-    case Field::kChScale:
-    case Field::kChOffset:
-    case Field::kChStart:
-      return 4;
-    case Field::kChName:
-      return 5;
-    case Field::kChData:
-      return eight_bit ? 1 : 2;
-    case Field::kTail:
-      return 1;
-    default:
-      return 2;
-  }
-}
-
-inline float BitsToFloat(std::uint32_t bits) {
-  float f = 0.0F;
-  std::memcpy(&f, &bits, sizeof f);
-  return f;
-}
-
-// Parses a CoLa A number: hexadecimal, or signed decimal with a leading '+' or '-'.
-inline bool ParseNumber(std::string_view t, std::uint64_t& out) {
-  if (t.empty() || t.size() > 16) return false;
-  std::uint64_t v = 0;
-  if (t[0] == '+' || t[0] == '-') {
-    if (t.size() == 1) return false;
-    for (std::size_t i = 1; i < t.size(); ++i) {
-      if (t[i] < '0' || t[i] > '9') return false;
-      v = v * 10 + static_cast<std::uint64_t>(t[i] - '0');
-    }
-    out = t[0] == '-' ? ~v + 1 : v;
-    return true;
-  }
-  for (char c : t) {
-    int d = 0;
-    if (c >= '0' && c <= '9')
-      d = c - '0';
-    else if (c >= 'A' && c <= 'F')
-      d = c - 'A' + 10;
-    else if (c >= 'a' && c <= 'f')
-      d = c - 'a' + 10;
-    else
-      return false;
-    v = v * 16 + static_cast<std::uint64_t>(d);
-  }
-  out = v;
-  return true;
-}
-
-// What the decoder takes from the connected device (ColaParser keeps it up to date).
-struct DeviceContext {
-  SensorModel sensor;            // the parser's model within the device's limits
-  double layer_step_deg = 0.01;  // unit of the layer angle (MRS6000: 1/200 deg)
-  LayerFilter layers;
-};
 
 // Decodes one frame's payload, byte by byte: the command words, then the fields.
 class LmdDecoder {
@@ -270,172 +157,24 @@ class LmdDecoder {
   }
 
   // One decoded field value; advances the field machine.
-  void Value(std::uint64_t v, std::string_view text) {
-    const auto u32 = static_cast<std::uint32_t>(v);
-    switch (field_) {
-      case Field::kTelegramCounter:
-        header_.telegram_counter = u32;
-        break;
-      case Field::kScanCounter:
-        header_.scan_counter = u32;
-        break;
-      case Field::kTimeStartup:
-        header_.time_since_startup_us = u32;
-        header_.has_scanner_time = true;
-        break;
-      case Field::kReserved:  // the layer angle, int16 in 1/100 degree (0: one layer)
-        Layer(static_cast<std::int16_t>(static_cast<std::uint16_t>(v & 0xFFFFU)));
-        break;
-      case Field::kScanFreq:
-        header_.scan_frequency_centihz = u32;
-        break;
-      case Field::kNumEncoders:
-        if (v > 0xFFFF) return Fail("bad encoder count");
-        items_left_ = static_cast<int>(v);
-        field_ = items_left_ > 0 ? Field::kEncPos : Field::kNumChannels;
-        return;
-      case Field::kEncSpeed:
-        field_ = --items_left_ > 0 ? Field::kEncPos : Field::kNumChannels;
-        return;
-      case Field::kNumChannels:
-        return Channels(v);
-      case Field::kChName:
-        dist_ = !eight_bit_ && !have_dist_ && text == "DIST1";
-        break;
-      case Field::kChScale:
-        scale_ = BitsToFloat(u32);
-        break;
-      case Field::kChOffset:
-        offset_ = BitsToFloat(u32);
-        break;
-      case Field::kChStart:
-        start_ = static_cast<std::int32_t>(u32);
-        break;
-      case Field::kChStep:
-        step_ = u32;
-        break;
-      case Field::kChCount:
-        return Count(v);
-      case Field::kChData:
-        return Data(v);
-      case Field::kTail:
-        return;
-      default:
-        break;
-    }
-    field_ = static_cast<Field>(static_cast<int>(field_) + 1);
-  }
-
-  void Channels(std::uint64_t n) {
-    if (n > 8) return Fail("more than 8 channels");
-    channels_left_ = static_cast<int>(n);
-    if (channels_left_ > 0) {
-      field_ = Field::kChName;
-    } else if (!eight_bit_) {
-      eight_bit_ = true;  // on to the 8-bit block
-      field_ = Field::kNumChannels;
-    } else {
-      field_ = Field::kTail;
-    }
-  }
-
-  void Count(std::uint64_t n) {
-    if (n > static_cast<std::uint64_t>(params_.max_beams)) return Fail("too many beams");
-    items_left_ = static_cast<int>(n);
-    index_ = 0;
-    if (dist_) {
-      if (step_ == 0 || n == 0) return Fail("bad DIST1 channel header (no step or no beams)");
-      if (!DistScaleOk()) return;
-      header_.start_angle_rad = static_cast<double>(start_) * kTenThousandthDegRad - kPi / 2;
-      header_.angle_step_rad = static_cast<double>(step_) * kTenThousandthDegRad;
-      header_.beams = items_left_;
-      header_.sensor = device_.sensor;
-      header_.sensor.angular_resolution_rad = header_.angle_step_rad;
-      if (!other_layer_) {
-        scan_.ranges_m.reserve(n);
-        scan_.angles_rad.reserve(n);
-        begun_ = true;
-        if (cb_.on_scan_begin) cb_.on_scan_begin(header_);
-      }
-    }
-    field_ = items_left_ > 0 ? Field::kChData : NextChannel();
-  }
+  void Value(std::uint64_t v, std::string_view text);
+  void Channels(std::uint64_t n);
+  void Count(std::uint64_t n);
 
   // The scale and offset of a DIST1 channel, against their documented ranges (cola.hpp).
-  bool DistScaleOk() {
-    const double scale = scale_, offset_m = static_cast<double>(offset_) / 1000.0;
-    char text[160];
-    if (!(scale >= kMinDistScale && scale <= kMaxDistScale)) {
-      std::snprintf(text, sizeof text, "DIST1 scale %g outside [%g, %g]", scale, kMinDistScale,
-                    kMaxDistScale);
-    } else if (!limits::Within(offset_m, limits::kMaxRangeM)) {
-      std::snprintf(text, sizeof text, "DIST1 offset %g m beyond +-%g m (limits::kMaxRangeM)",
-                    offset_m, limits::kMaxRangeM);
-    } else {
-      return true;
-    }
-    Fail("bad DIST1 scale or offset");
-    reason_ = text;
-    return false;
-  }
-
-  void Data(std::uint64_t v) {
-    if (dist_ && !other_layer_) {
-      const double range_m = Range(v);
-      const double angle_rad = header_.start_angle_rad + index_ * header_.angle_step_rad;
-      scan_.ranges_m.push_back(range_m);
-      scan_.angles_rad.push_back(angle_rad);
-      if (cb_.on_beam) cb_.on_beam(index_, range_m, angle_rad);
-    }
-    ++index_;
-    if (--items_left_ > 0) return;
-    if (dist_) have_dist_ = true;
-    dist_ = false;
-    field_ = NextChannel();
-  }
+  bool DistScaleOk();
+  void Data(std::uint64_t v);
 
   // A DIST1 value in metres: value * scale + offset is millimetres (see cola.hpp for the
   // offset's unit). 0 is no echo (counted), and so is anything beyond limits::kMaxRangeM
   // (counted apart). Readings outside the sensor model's range (the device's, when known) are
   // counted here and classified by the model.
-  double Range(std::uint64_t v) {
-    if (v == 0) {
-      ++diag_.no_echo_beams;
-      return 0.0;
-    }
-    const double range_m =
-        (static_cast<double>(v) * static_cast<double>(scale_) + static_cast<double>(offset_)) /
-        1000.0;
-    if (!(range_m >= 0.0 && range_m <= limits::kMaxRangeM)) {
-      ++diag_.out_of_range_beams;  // beyond any 2D scanner: no return
-      return 0.0;
-    }
-    if (range_m > 0.0 && range_m < device_.sensor.min_range_m) ++diag_.below_min_beams;
-    if (range_m >= device_.sensor.max_range_m) ++diag_.beyond_max_beams;
-    return range_m;
-  }
+  double Range(std::uint64_t v);
 
   // The telegram's layer: its scan is delivered only if the selection takes it.
-  void Layer(std::int16_t raw) {
-    header_.layer_angle_rad = static_cast<double>(raw) * device_.layer_step_deg * kPi / 180.0;
-    other_layer_ = !device_.layers.Accept(raw, device_.layer_step_deg);
-  }
-
-  Field NextChannel() {
-    if (--channels_left_ > 0) return Field::kChName;
-    if (!eight_bit_) {
-      eight_bit_ = true;
-      return Field::kNumChannels;
-    }
-    return Field::kTail;
-  }
-
-  void Finish() {
-    begun_ = false;
-    DeliverScan(scan_, header_, params_.T_robot_sensor,
-                static_cast<double>(header_.time_since_startup_us) * 1e-6, "LMDscandata", cb_,
-                diag_);
-  }
+  void Layer(std::int16_t raw);
+  Field NextChannel();
+  void Finish();
 
   const ColaParserParams& params_;
   DeviceContext& device_;

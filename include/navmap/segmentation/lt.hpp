@@ -73,8 +73,8 @@ class LtRule {
   explicit LtRule(const LtParams& p) : p_(p) {}
 
   void Prepare(const ScanPoints& pts) {
-    gap_.Update(p_.breakpoint, pts.dphi_rad, pts.sigma_m);
-    distance_ = ScanThreshold::For(p_.distance, pts.sigma_m);
+    gap_.Update(p_.breakpoint, pts.dphi_rad, pts.range_noise_m);
+    distance_ = ScanThreshold::For(p_.distance, pts.range_noise_m);
   }
   void Start(const ScanPoints& pts, int j) { sums_.Start(pts.xy[static_cast<std::size_t>(j)]); }
   bool Accept(const ScanPoints& pts, int j) {
@@ -116,6 +116,13 @@ class LtRule {
 #if NAVMAP_LT_AVX
   Verdicts TestAvx(const ScanPoints& pts, int j, int size, const Eigen::Vector2d& origin,
                    const Block& b) const;
+#endif
+#if defined(__SSE2__)
+  Verdicts TestSse2(const ScanPoints& pts, int j, int size, const Eigen::Vector2d& origin,
+                    const Block& b) const;
+#else
+  Verdicts TestScalar(const ScanPoints& pts, int j, int size, const Eigen::Vector2d& origin,
+                      const Block& b) const;
 #endif
   static bool TestOne(const Eigen::Vector2d& origin, const Eigen::Vector2d& s,
                       const Eigen::Vector2d& ss, double sxy, double inv_n, const Eigen::Vector2d& p,
@@ -164,10 +171,19 @@ inline LtRule::Verdicts LtRule::Test(const ScanPoints& pts, int j, int size,
   static const bool avx = __builtin_cpu_supports("avx");
   if (avx && size % 4 == 0) return TestAvx(pts, j, size, origin, b);
 #endif
+#if defined(__SSE2__)
+  return TestSse2(pts, j, size, origin, b);
+#else
+  return TestScalar(pts, j, size, origin, b);
+#endif
+}
+
+#if defined(__SSE2__)
+inline LtRule::Verdicts LtRule::TestSse2(const ScanPoints& pts, int j, int size,
+                                         const Eigen::Vector2d& origin, const Block& b) const {
   Verdicts v;
   const Eigen::Vector2d* xy = pts.xy.data() + j;
   const double* range_m = pts.range_m.data() + j;
-#if defined(__SSE2__)
   // A lane whose minor axis is degenerate (FartherThan's (0, 1) fallback) is unsure too.
   const __m128d zero = _mm_setzero_pd(), half = _mm_set1_pd(0.5);
   const __m128d ox = _mm_set1_pd(origin.x()), oy = _mm_set1_pd(origin.y());
@@ -220,7 +236,14 @@ inline LtRule::Verdicts LtRule::Test(const ScanPoints& pts, int j, int size,
     v.far |= static_cast<unsigned>(_mm_movemask_pd(_mm_and_pd(sure, far))) << i;
     v.unsure |= static_cast<unsigned>(~sure_bits & 3) << i;
   }
+  return v;
+}
 #else
+inline LtRule::Verdicts LtRule::TestScalar(const ScanPoints& pts, int j, int size,
+                                           const Eigen::Vector2d& origin, const Block& b) const {
+  Verdicts v;
+  const Eigen::Vector2d* xy = pts.xy.data() + j;
+  const double* range_m = pts.range_m.data() + j;
   for (int i = 0; i < size; ++i) {
     bool unsure = false;
     const bool far = TestOne(origin, b.s[i], b.ss[i], b.sxy_n[i].x(), b.sxy_n[i].y(), xy[i],
@@ -228,9 +251,9 @@ inline LtRule::Verdicts LtRule::Test(const ScanPoints& pts, int j, int size,
     v.far |= (far ? 1u : 0u) << i;
     v.unsure |= (unsure ? 1u : 0u) << i;
   }
-#endif
   return v;
 }
+#endif
 
 #if NAVMAP_LT_AVX
 namespace detail {

@@ -84,6 +84,9 @@ class McapSource final : public MessageSource {
   void MakeTopics();
   /// Reads the record at offset_; true when it gave a message.
   bool TopRecord(RawMessage& message);
+  /// The opcode and length of the record at offset_; false when there is none to read (the file
+  /// ends, or the header cannot be framed and the reading resynchronised).
+  bool RecordHeader(const std::string& where, Op& op, std::uint64_t& length);
   bool NextInChunk(RawMessage& message);
   void ReadChunk(std::uint64_t body, std::uint64_t length);
   bool ChunkWanted(std::uint64_t offset) const;
@@ -247,8 +250,7 @@ bool McapSource::Next(RawMessage& message) {
   }
 }
 
-bool McapSource::TopRecord(RawMessage& message) {
-  const std::string where = At(offset_);
+bool McapSource::RecordHeader(const std::string& where, Op& op, std::uint64_t& length) {
   if (offset_ >= data_end_ || data_end_ - offset_ < kRecordHeaderBytes) {
     if (offset_ < data_end_ || !summary_sound_) {
       Truncated(where, offset_ < data_end_ ? "the file ends inside a record header"
@@ -264,8 +266,8 @@ bool McapSource::TopRecord(RawMessage& message) {
     return false;
   }
   Fields f(header, sizeof header);
-  const auto op = static_cast<Op>(f.Uint(1));
-  const std::uint64_t length = f.U64();
+  op = static_cast<Op>(f.Uint(1));
+  length = f.U64();
   const std::uint64_t body = offset_ + kRecordHeaderBytes;
   if (static_cast<std::uint8_t>(op) == 0 || length > data_end_ - body) {
     const std::string what = static_cast<std::uint8_t>(op) == 0
@@ -280,6 +282,15 @@ bool McapSource::TopRecord(RawMessage& message) {
     Resync();
     return false;
   }
+  return true;
+}
+
+bool McapSource::TopRecord(RawMessage& message) {
+  const std::string where = At(offset_);
+  Op op{};
+  std::uint64_t length = 0;
+  if (!RecordHeader(where, op, length)) return false;
+  const std::uint64_t body = offset_ + kRecordHeaderBytes;
   ++records_;
   offset_ = body + length;
   switch (op) {

@@ -93,6 +93,8 @@ class SqliteSource final : public MessageSource {
   void ReadTopics();
   /// The messages query, from after (after_time, after_id) when resuming.
   void Query(bool resume);
+  /// The data of row `id` into `message` (data, size, where); false, counted, when it is missing.
+  bool ReadData(std::int64_t id, const std::string& where, RawMessage& message);
 
   BagErrors& errors_;
   Db db_;
@@ -174,31 +176,37 @@ bool SqliteSource::Next(RawMessage& message) {
       errors_.Corrupt(where, "negative timestamp " + std::to_string(time));
       continue;
     }
-    sqlite3_reset(data_.get());
-    sqlite3_bind_int64(data_.get(), 1, id);
-    const int data_rc = sqlite3_step(data_.get());
-    if (data_rc != SQLITE_ROW) {
-      errors_.Corrupt(where, data_rc == SQLITE_DONE ? std::string("message data not found")
-                                                    : "message data: " + Message());
-      continue;
+    if (ReadData(id, where, message)) {
+      message.topic = index;
+      message.log_time_ns = time;
+      return true;
     }
-    const auto* blob = static_cast<const std::uint8_t*>(sqlite3_column_blob(data_.get(), 0));
-    const int size = sqlite3_column_bytes(data_.get(), 0);
-    if (blob == nullptr && size > 0) {
-      errors_.Corrupt(where, "message data: " + Message());
-      continue;
-    }
-    message.topic = index;
-    message.log_time_ns = time;
-    message.data = blob;  // valid until the next step, in the next call
-    message.size = static_cast<std::size_t>(size);
-    message.where = where;
-    return true;
   }
   done_ = true;
   messages_.reset();
   data_.reset();
   return false;
+}
+
+bool SqliteSource::ReadData(std::int64_t id, const std::string& where, RawMessage& message) {
+  sqlite3_reset(data_.get());
+  sqlite3_bind_int64(data_.get(), 1, id);
+  const int data_rc = sqlite3_step(data_.get());
+  if (data_rc != SQLITE_ROW) {
+    errors_.Corrupt(where, data_rc == SQLITE_DONE ? std::string("message data not found")
+                                                  : "message data: " + Message());
+    return false;
+  }
+  const auto* blob = static_cast<const std::uint8_t*>(sqlite3_column_blob(data_.get(), 0));
+  const int size = sqlite3_column_bytes(data_.get(), 0);
+  if (blob == nullptr && size > 0) {
+    errors_.Corrupt(where, "message data: " + Message());
+    return false;
+  }
+  message.data = blob;  // valid until the next step, in the next call
+  message.size = static_cast<std::size_t>(size);
+  message.where = where;
+  return true;
 }
 
 }  // namespace
