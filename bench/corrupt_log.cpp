@@ -136,8 +136,8 @@ std::string Fixed(double value) {
 
 /// The line with `pose` in both pose fields and its stamp in both stamp fields.
 std::string Rewritten(Flaser f, const navmap::eval::StampedPose2& pose) {
-  const navmap::Pose2& T = pose.T_world_robot;
-  const double values[] = {T.x(), T.y(), T.theta()};
+  const navmap::Pose2& T_world_robot = pose.T_world_robot;
+  const double values[] = {T_world_robot.x(), T_world_robot.y(), T_world_robot.theta()};
   for (std::size_t k = 0; k < 3; ++k) {
     f.tokens[f.n + 2 + k] = f.tokens[f.n + 5 + k] = Fixed(values[k]);
   }

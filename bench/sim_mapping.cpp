@@ -42,7 +42,7 @@ constexpr double kMaxTurnRad = 0.1;   // largest turn per scan
 constexpr double kScanDtS = 0.1;      // time between scans
 constexpr int kMaxScans = 500;        // scans of a random tour
 constexpr double kClearanceM = 0.45;  // least distance of the drive from any wall
-constexpr double kRadToDeg = 180.0 / sim::kPi;
+constexpr double kRadToDeg = 180.0 / navmap::kPi;
 
 // ---- The drive -------------------------------------------------------------------------------
 

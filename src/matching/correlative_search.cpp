@@ -2,6 +2,8 @@
 
 #include "navmap/matching/correlative_search.hpp"
 
+#include "navmap/geometry/angles.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <functional>
@@ -167,7 +169,7 @@ Eigen::AlignedBox2d ArcBox(double r, double a0, double a1) {
   Eigen::AlignedBox2d box;
   box.extend(Eigen::Vector2d(r * std::cos(a0), r * std::sin(a0)));
   box.extend(Eigen::Vector2d(r * std::cos(a1), r * std::sin(a1)));
-  constexpr double kHalfPi = 1.57079632679489661923;
+  constexpr double kHalfPi = kPi / 2.0;
   for (double k = std::ceil(a0 / kHalfPi); k * kHalfPi <= a1; k += 1.0) {
     const double a = k * kHalfPi;
     box.extend(Eigen::Vector2d(r * std::cos(a), r * std::sin(a)));
@@ -179,7 +181,7 @@ Eigen::AlignedBox2d ArcBox(double r, double a0, double a1) {
 
 Eigen::AlignedBox2d SearchRegion(const std::vector<Eigen::Vector2d>& points_sensor,
                                  const Pose2& centre, const SearchWindow& window) {
-  const double w = std::clamp(window.angular_rad, 0.0, 3.14159265358979323846);
+  const double w = std::clamp(window.angular_rad, 0.0, kPi);
   Eigen::AlignedBox2d box;
   for (const Eigen::Vector2d& p : points_sensor) {
     const double r = p.norm();
@@ -237,7 +239,7 @@ class BranchAndBound {
     // coarser when the headings' first scores alone would take more than half the work bound
     // (or more than kMaxAngles headings).
     step_rad_ = std::max(1e-12, std::acos(std::clamp(1.0 - res * res / (2.0 * r_max * r_max), -1.0, 1.0)));
-    const double angular = std::clamp(window.angular_rad, 0.0, 3.14159265358979323846);
+    const double angular = std::clamp(window.angular_rad, 0.0, kPi);
     const double per_angle = std::pow(std::ceil(static_cast<double>(2 * half_cells_ + 1) /
                                                 static_cast<double>(1L << top_)), 2) *
                              static_cast<double>(std::max(1L, n_));
@@ -284,9 +286,9 @@ class BranchAndBound {
     cells_.resize(static_cast<std::size_t>(angles) * static_cast<std::size_t>(n_));
     constexpr long kOutside = 1L << 30;  // beyond any raster and any offset added to it
     for (int a = 0; a < angles; ++a) {
-      const Pose2 T(centre_.x(), centre_.y(), Heading(a - half_angles_));
+      const Pose2 T_map_sensor(centre_.x(), centre_.y(), Heading(a - half_angles_));
       for (long i = 0; i < n_; ++i) {
-        const Eigen::Matrix<long, 2, 1> c = raster_.Cell(T * points[static_cast<std::size_t>(i)]);
+        const Eigen::Matrix<long, 2, 1> c = raster_.Cell(T_map_sensor * points[static_cast<std::size_t>(i)]);
         cells_[static_cast<std::size_t>(a * n_ + i)] = {
             static_cast<std::int32_t>(std::clamp(c.x(), -kOutside, kOutside)),
             static_cast<std::int32_t>(std::clamp(c.y(), -kOutside, kOutside))};
@@ -353,9 +355,9 @@ class BranchAndBound {
     std::vector<ScoredPose> out;
     const double res = raster_.resolution_m();
     for (const Candidate& c : kept) {
-      const Pose2 T(centre_.x() + static_cast<double>(c.ox) * res,
+      const Pose2 T_map_sensor(centre_.x() + static_cast<double>(c.ox) * res,
                     centre_.y() + static_cast<double>(c.oy) * res, Heading(c.angle));
-      out.push_back({T, static_cast<double>(c.score) / (255.0 * static_cast<double>(n_))});
+      out.push_back({T_map_sensor, static_cast<double>(c.score) / (255.0 * static_cast<double>(n_))});
     }
     return out;
   }

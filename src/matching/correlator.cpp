@@ -130,46 +130,46 @@ class Associator {
         cos_max_normal_angle_(std::cos(params.max_normal_angle_rad)) {}
 
   // Builds the terms of one round at the current pose.
-  std::vector<Term> Associate(const Pose2& T, double gate) const {
+  std::vector<Term> Associate(const Pose2& T_map_sensor, double gate) const {
     std::vector<Term> terms;
     terms.reserve(params_.matcher == Matcher::kSegmentSegment ? 2 * segments_.size()
                                                                : points_.size());
     if (params_.matcher == Matcher::kSegmentSegment) {
-      for (const Segment& s : segments_) AssociateSegment(T, s, gate, terms);
+      for (const Segment& s : segments_) AssociateSegment(T_map_sensor, s, gate, terms);
     } else {
-      for (const ScanPoint& sp : points_) AssociatePoint(T, sp, gate, terms);
+      for (const ScanPoint& sp : points_) AssociatePoint(T_map_sensor, sp, gate, terms);
     }
     return terms;
   }
 
-  // Distance of term t at pose T (for the inlier count).
-  double Distance(const Pose2& T, const Term& t) const {
-    if (t.term.kind == detail::ScanTerm::kPointPoint) return (T * t.p - t.q).norm();
+  // Distance of term t at pose T_map_sensor (for the inlier count).
+  double Distance(const Pose2& T_map_sensor, const Term& t) const {
+    if (t.term.kind == detail::ScanTerm::kPointPoint) return (T_map_sensor * t.p - t.q).norm();
     if (t.map_segment < 0) {  // a local line of the map's points
-      const Eigen::Vector2d q = T * t.p;
+      const Eigen::Vector2d q = T_map_sensor * t.p;
       return std::abs(t.term.a * q.x() + t.term.b * q.y() + t.term.c);
     }
     assert(static_cast<std::size_t>(t.map_segment) < map_.segments().size());
     const Line& l = map_.segments()[static_cast<std::size_t>(t.map_segment)].segment.line;
     if (params_.matcher == Matcher::kSegmentSegment) {
-      return 0.5 * (l.Distance(T * t.p) + l.Distance(T * t.p2));
+      return 0.5 * (l.Distance(T_map_sensor * t.p) + l.Distance(T_map_sensor * t.p2));
     }
-    return l.Distance(T * t.p);
+    return l.Distance(T_map_sensor * t.p);
   }
 
  private:
-  bool Visible(const MapSegment& m, const Pose2& T) const {
-    return m.segment.line.SignedDistance(T.translation()) < 0.0;
+  bool Visible(const MapSegment& m, const Pose2& T_map_sensor) const {
+    return m.segment.line.SignedDistance(T_map_sensor.translation()) < 0.0;
   }
-  bool NormalsAgree(const Eigen::Vector2d& n_sensor, const Pose2& T, const MapSegment& m) const {
+  bool NormalsAgree(const Eigen::Vector2d& n_sensor, const Pose2& T_map_sensor, const MapSegment& m) const {
     if (n_sensor.squaredNorm() == 0.0) return true;
-    const double c = (T.rotation() * n_sensor).dot(m.segment.normal());
+    const double c = (T_map_sensor.rotation() * n_sensor).dot(m.segment.normal());
     return c >= cos_max_normal_angle_;
   }
 
-  void AssociatePoint(const Pose2& T, const ScanPoint& sp, double gate,
+  void AssociatePoint(const Pose2& T_map_sensor, const ScanPoint& sp, double gate,
                       std::vector<Term>& terms) const {
-    const Eigen::Vector2d p_map = T * sp.p;
+    const Eigen::Vector2d p_map = T_map_sensor * sp.p;
     const double inv_sigma = 1.0 / params_.point_sigma_m;
     if (params_.matcher == Matcher::kPointPoint) {
       if (auto q = map_.NearestPoint(p_map, gate)) {
@@ -181,7 +181,7 @@ class Associator {
     double best_d = gate;
     for (int id : CandidatesNear(p_map, gate)) {
       const MapSegment& m = map_.segments()[static_cast<std::size_t>(id)];
-      if (!Visible(m, T) || !NormalsAgree(sp.normal, T, m)) continue;
+      if (!Visible(m, T_map_sensor) || !NormalsAgree(sp.normal, T_map_sensor, m)) continue;
       const double d = m.segment.DistanceTo(p_map);
       if (d <= best_d) {
         best_d = d;
@@ -228,13 +228,13 @@ class Associator {
 
   // A scan segment matches every visible map segment of similar direction that it overlaps
   // within the gate; each match uses the part of the scan segment over the map segment.
-  void AssociateSegment(const Pose2& T, const Segment& s, double gate,
+  void AssociateSegment(const Pose2& T_map_sensor, const Segment& s, double gate,
                         std::vector<Term>& terms) const {
-    const Eigen::Vector2d a = T * s.start, b = T * s.end;
+    const Eigen::Vector2d a = T_map_sensor * s.start, b = T_map_sensor * s.end;
     map_.SegmentsNear(0.5 * (a + b), gate + 0.5 * s.length(), near_);
     for (int id : near_) {
       const MapSegment& m = map_.segments()[static_cast<std::size_t>(id)];
-      if (!Visible(m, T) || !NormalsAgree(s.normal(), T, m)) continue;
+      if (!Visible(m, T_map_sensor) || !NormalsAgree(s.normal(), T_map_sensor, m)) continue;
       const Eigen::Vector2d d = m.segment.end - m.segment.start;
       const double len2 = d.squaredNorm();
       if (len2 <= 0.0) continue;
@@ -245,7 +245,7 @@ class Associator {
       const Eigen::Vector2d c1 = s.start + (lo - ta) / (tb - ta) * (s.end - s.start);
       const Eigen::Vector2d c2 = s.start + (hi - ta) / (tb - ta) * (s.end - s.start);
       const Line& l = m.segment.line;
-      if (0.5 * (l.Distance(T * c1) + l.Distance(T * c2)) > gate) continue;
+      if (0.5 * (l.Distance(T_map_sensor * c1) + l.Distance(T_map_sensor * c2)) > gate) continue;
       terms.push_back({SegmentLine(c1, c2, l, 1.0 / params_.point_sigma_m), c1, c2, id,
                        Eigen::Vector2d::Zero(), (hi - lo) / std::abs(tb - ta) * s.num_points});
     }
@@ -326,9 +326,9 @@ std::optional<Eigen::Matrix3d> UsableSqrtInformation(const PosePrior& prior) {
   return L;
 }
 
-double Mahalanobis(const Pose2& T, const PosePrior& prior) {
-  const Eigen::Vector3d d(T.x() - prior.T_map_sensor.x(), T.y() - prior.T_map_sensor.y(),
-                          WrapAngle(T.theta() - prior.T_map_sensor.theta()));
+double Mahalanobis(const Pose2& T_map_sensor, const PosePrior& prior) {
+  const Eigen::Vector3d d(T_map_sensor.x() - prior.T_map_sensor.x(), T_map_sensor.y() - prior.T_map_sensor.y(),
+                          WrapAngle(T_map_sensor.theta() - prior.T_map_sensor.theta()));
   return std::sqrt(d.dot(prior.covariance.inverse() * d));
 }
 
@@ -430,18 +430,18 @@ static MatchResult Finish(const RoundOutcome& last, const Pose2& solved, const P
                           bool use_prior, bool prior_in_solve, const Associator& assoc,
                           const CorrelatorParams& params, MatchResult result) {
   const detail::Observability seen = ObserveTerms(last, params);
-  const Pose2 T = detail::Remap(solved, prior.T_map_sensor, seen);
+  const Pose2 T_map_sensor = detail::Remap(solved, prior.T_map_sensor, seen);
   // Counted in scan points, so that a segment term counts for the points it covers.
   double matched = 0.0, inliers = 0.0;
   for (const Term& t : last.terms) {
     matched += t.points;
-    if (assoc.Distance(T, t) <= params.final_gate_m) inliers += t.points;
+    if (assoc.Distance(T_map_sensor, t) <= params.final_gate_m) inliers += t.points;
   }
   result.matches = static_cast<int>(matched);
   result.inliers = static_cast<int>(inliers);
   result.final_cost = last.cost;
   result.observed_directions = seen.observed;
-  result.prior_mahalanobis = Mahalanobis(T, prior);
+  result.prior_mahalanobis = Mahalanobis(T_map_sensor, prior);
   if (result.inliers < params.min_matches) {
     result.status = MatchStatus::kTooFewMatches;
     result.message = std::to_string(result.inliers) + " inliers, fewer than " +
@@ -454,7 +454,7 @@ static MatchResult Finish(const RoundOutcome& last, const Pose2& solved, const P
                      " sigmas from the prior";
     return result;
   }
-  result.T_map_sensor = T;
+  result.T_map_sensor = T_map_sensor;
   if (seen.observed < 3) {
     result.covariance = detail::RemappedCovariance(seen, prior.covariance, prior_in_solve);
     result.status = MatchStatus::kDegenerate;

@@ -190,8 +190,8 @@ bool IncrementalMapper::Uncertain(const Scan& scan, const Predicted& pred,
   }
   const Eigen::Matrix3d cov = SensorPrior(scan, pred).covariance;
   const double r = RmsRange(scan);
-  const double sigma_m = std::sqrt(std::max(cov(0, 0), cov(1, 1)) + cov(2, 2) * r * r);
-  return !(params_.search.window_sigmas * sigma_m <= params_.correlator.initial_gate_m);
+  const double displacement_sigma_m = std::sqrt(std::max(cov(0, 0), cov(1, 1)) + cov(2, 2) * r * r);
+  return !(params_.search.window_sigmas * displacement_sigma_m <= params_.correlator.initial_gate_m);
 }
 
 // The correlative search around the predicted sensor pose, over the map's points within reach

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "navmap/error.hpp"
+#include "navmap/geometry/angles.hpp"
 #include "navmap/geometry/pose2.hpp"
 #include "navmap/params/table.hpp"
 
@@ -77,7 +78,7 @@ struct params::Table<CorrelativeSearchParams> {
       params::Number("min_window_rad", &C::min_window_rad, "rad", R::Gt(0),
                      "least half-width of the window in theta"),
       params::Number("max_window_rad", &C::max_window_rad, "rad",
-                     R::GeField(&C::min_window_rad, "min_window_rad").Le(3.14159265358979323846, "pi"),
+                     R::GeField(&C::min_window_rad, "min_window_rad").Le(kPi, "pi"),
                      "largest half-width of the window in theta"),
       params::Number("min_score", &C::min_score, "1", R::Gt(0).Le(1),
                      "a pose scoring less is no seed"),

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "navmap/error.hpp"
+#include "navmap/geometry/angles.hpp"
 #include "navmap/limits.hpp"
 #include "navmap/geometry/pose2.hpp"
 #include "navmap/map/nav_map.hpp"
@@ -101,7 +102,7 @@ struct params::Table<CorrelatorParams> {
       params::Number("max_iterations", &C::max_iterations, "count", R::Ge(1),
                      "Ceres iterations per round"),
       params::Number("max_normal_angle_rad", &C::max_normal_angle_rad, "rad",
-                     R::Gt(0).Le(3.14159265358979323846, "pi"), "normal gate"),
+                     R::Gt(0).Le(kPi, "pi"), "normal gate"),
       params::Number("point_sigma_m", &C::point_sigma_m, "m", R::Gt(0), "1-sigma of a scan term"),
       params::Number("huber_sigmas", &C::huber_sigmas, "1", R::Gt(0),
                      "Huber loss threshold in sigmas"),
