@@ -92,7 +92,7 @@ add_test(NAME install_consumer
           -DLIBEXECDIR=${CMAKE_INSTALL_LIBEXECDIR} -DSHARED=${BUILD_SHARED_LIBS}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
-navmap_add_test(live_test cola_test.cpp live_resync_test.cpp live_limits_test.cpp live_tools_test.cpp live_hostile_tools_test.cpp cola_devices_test.cpp)
+navmap_add_test(live_test cola_test.cpp live_resync_test.cpp live_limits_test.cpp live_tools_test.cpp live_tools_serial_test.cpp live_hostile_tools_test.cpp cola_devices_test.cpp)
 if(NAVMAP_BUILD_APPS)
   target_compile_definitions(live_test PRIVATE
     NAVMAP_LIVE_BIN="$<TARGET_FILE:navmap_live>"
