@@ -215,7 +215,14 @@ TEST(LiveHostile, ScansOfOneKilometreKeepMemoryBoundedAndSigintPrompt) {
   constexpr double kSigintToExitBoundMs = 2000.0;
 #endif
   EXPECT_LT(r.sigint_to_exit_ms, kSigintToExitBoundMs) << r.out;
-  EXPECT_LT(r.max_rss_kb, 500 * 1024) << r.out;
+  // 342 MiB in Release. AddressSanitizer adds its shadow memory and keeps up to 256 MiB of freed
+  // blocks in quarantine (the correlative search frees a raster per scan), so its bound is wider.
+#if defined(__SANITIZE_ADDRESS__)
+  constexpr long kMaxRssKb = 900L * 1024;
+#else
+  constexpr long kMaxRssKb = 500L * 1024;
+#endif
+  EXPECT_LT(r.max_rss_kb, kMaxRssKb) << r.out;
   // Reading waits while scans are queued: at most one 4 KiB chunk's scans (2 here) are left.
   EXPECT_LE(Count(r.out, "completed scan(s) not tracked"), 3) << r.out;
   EXPECT_GE(Field(r.out, "telegrams "), 2) << r.out;  // 6 to 100 in 3 s, as loaded as it is

@@ -261,7 +261,8 @@ TEST(LiveTools, SigintWritesTheOutputs) {
   const std::string cmd = "(timeout --foreground --preserve-status -k 5 60 " NAVMAP_LIVE_BIN
                           " --sick tcp://127.0.0.1:" +
                           emu.port + " " + emu.sensor_flags + " --no-status --trajectory " + tum +
-                          " --map " + map + " > " + Dir() + "live_sigint.out 2>&1 & echo $! > " +
+                          " --map " + map + SanitizerArgs() + " > " + Dir() +
+                          "live_sigint.out 2>&1 & echo $! > " +
                           pid_file + "; wait $!; echo $? > " + code_file + ") &";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   const std::string pid_text = WaitForFile(pid_file, 10);
@@ -310,7 +311,7 @@ TEST(LiveTools, WaitsForTheScannerWithBackoff) {
   const std::string cmd = "timeout 120 " NAVMAP_LIVE_BIN " --sick tcp://127.0.0.1:" + port +
                           " --max-range-m 80 --range-noise-m 0.01 --sensor-pose 0.779999971,0,0"
                           " --max-backoff-s 0.3 --exit-on-eof --status --trajectory " +
-                          Dir() + name + ".tum > " + Dir() + name +
+                          Dir() + name + ".tum" + SanitizerArgs() + " > " + Dir() + name +
                           ".out 2>&1 & pid=$!; sleep 1; timeout 120 " NAVMAP_EMULATOR_BIN " " +
                           kLog + " --fast --port " + port + " > /dev/null 2>&1; wait $pid";
   EXPECT_EQ(Exit(std::system(cmd.c_str())), 0);

@@ -112,6 +112,23 @@ struct Emulator {
 // navmap_live against the emulator: its scanner, and its odometry stream if it serves one.
 // The emulator's default scanner clock counts the log's time, at whatever pace the scans are
 // served, so it is taken as is (--stamps scanner); only its --clock host can be synced.
+// Under AddressSanitizer the mapper runs several times slower, and a correlative search on
+// every scan (constant velocity, no odometry) no longer keeps up with a 500 kbaud serial line:
+// the pseudo-terminal drops bytes. There, navmap_live and navmap_replay both map without the
+// search, so that they still run the same algorithm; the Release runs keep it.
+inline std::string SanitizerArgs() {
+#if defined(__SANITIZE_ADDRESS__)
+  static const std::string path = [] {
+    const std::string p = Dir() + "no_search.cfg";
+    std::ofstream(p) << "search.enabled = false\n";
+    return p;
+  }();
+  return " --config " + path;
+#else
+  return "";
+#endif
+}
+
 inline int RunLive(const Emulator& emu, const std::string& args, const std::string& name) {
   const bool log_clock =
       emu.device.empty() && !emu.host_clock && args.find("--stamps") == std::string::npos;
@@ -121,7 +138,7 @@ inline int RunLive(const Emulator& emu, const std::string& args, const std::stri
   const std::string odometry =
       emu.odometry_port.empty() ? "" : " --odometry tcp://127.0.0.1:" + emu.odometry_port;
   const std::string cmd = "timeout 120 " NAVMAP_LIVE_BIN " " + scanner + odometry + " " +
-                          emu.sensor_flags + " --exit-on-eof --no-status " + args + " > " + Dir() +
+                          emu.sensor_flags + " --exit-on-eof --no-status " + args + SanitizerArgs() + " > " + Dir() +
                           name + ".out 2>&1";
   return Exit(std::system(cmd.c_str()));
 }
@@ -130,7 +147,7 @@ inline navmap::eval::Trajectory RunReplay(bool odometry, const std::string& args
   const std::string tum =
       Dir() + (odometry ? "replay_odometry" : "replay") + (args.empty() ? "" : "_args") + ".tum";
   const std::string cmd = "timeout 120 " NAVMAP_REPLAY_BIN " " + kLog +
-                          (odometry ? "" : " --no-odometry") + " " + args +
+                          (odometry ? "" : " --no-odometry") + " " + args + SanitizerArgs() +
                           " --no-progress --trajectory " + tum + " > /dev/null 2>&1";
   EXPECT_EQ(Exit(std::system(cmd.c_str())), 0);
   return navmap::eval::ReadTum(tum);
