@@ -2,13 +2,11 @@
 
 #include "navmap/matching/correlative_search.hpp"
 
-#include "navmap/geometry/angles.hpp"
-
 #include <algorithm>
 #include <cmath>
-#include <functional>
-#include <limits>
 #include <queue>
+
+#include "navmap/geometry/angles.hpp"
 
 namespace navmap {
 
