@@ -293,7 +293,7 @@ SegmentLatencies MeasureSegments(const std::vector<Telegram>& telegrams, ColaPro
       benchmark::DoNotOptimize(*s);
     }
     if (i + 1 == beams) {
-      if (auto s = segmenter.End()) {
+      while (auto s = segmenter.End()) {
         emitted.push_back({s->last_beam, i, Clock::now(), true});
         benchmark::DoNotOptimize(*s);
       }
@@ -455,8 +455,12 @@ navmap::live::StreamCallbacks StreamTo(Stream stream, navmap::LtSegmenter& lt,
     cb.on_beam = [&sef, count](int, double r, double a) { count(sef.Push(r, a)); };
   }
   cb.on_scan = [stream, &lt, &sef, count](navmap::Scan&& scan, const navmap::live::ScanHeader&) {
-    if (stream == Stream::kLt) count(lt.End());
-    if (stream == Stream::kSef) count(sef.End());
+    if (stream == Stream::kLt) {
+      while (auto s = lt.End()) count(s);
+    }
+    if (stream == Stream::kSef) {
+      while (auto s = sef.End()) count(s);
+    }
     benchmark::DoNotOptimize(scan.ranges_m.data());
   };
   return cb;

@@ -187,7 +187,7 @@ TEST_F(LiveTrackerOnLog, StreamedSegmentsGiveTheMappersOwnResult) {
     for (std::size_t i = 0; i < s.size(); ++i) {
       if (auto seg = streaming.Push(s.ranges_m[i], s.angles_rad[i])) segments.push_back(*seg);
     }
-    if (auto seg = streaming.End()) segments.push_back(*seg);
+    while (auto seg = streaming.End()) segments.push_back(*seg);
     const StepResult want = mapper.Process(s);
     ASSERT_EQ(static_cast<int>(segments.size()), want.segments);
     t.PushOdometry(s.stamp_s, *s.T_odom_robot);

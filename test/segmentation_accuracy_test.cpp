@@ -180,19 +180,14 @@ TEST(SegmenterAccuracy, IepfF1AtLeast85PercentWithDropoutsAndMixedPixels) {
 }
 
 TEST(SegmenterAccuracy, LtCloseToIepfOnEveryPreset) {
-  // The target is LT within 0.05 of IEPF. IEPF's statistical split and merge (noise_alpha) have
-  // no counterpart in LT yet, whose point test is still a fixed 3 sigma: the measured gaps are
-  // 0.04-0.10 (sick_5cm the largest), so this guards the measured level, 0.11, and prints by how
-  // much each preset misses the target.
-  constexpr double kTarget = 0.05, kMeasured = 0.11;
+  // LT within 0.05 of IEPF. LT's point test is statistical like IEPF's split (noise_alpha) and
+  // the boundary after a segment its test ended is resolved as IEPF resolves a split point;
+  // without those two (noise_alpha 0 and no boundary step) the gaps were 0.04-0.10.
+  constexpr double kTarget = 0.05;
   for (const test::AccuracyPreset& p : test::AccuracyPresets()) {
     const double lt = F1(p.name, "lt"), iepf = F1(p.name, "iepf");
-    const double gap = std::abs(lt - iepf);
-    if (gap > kTarget) {
-      std::printf("%s: LT F1 %.3f, IEPF F1 %.3f: gap %.3f, target %.2f not met\n",
-                  Describe(p).c_str(), lt, iepf, gap, kTarget);
-    }
-    EXPECT_LE(gap, kMeasured) << Describe(p) << ": LT F1 " << F3(lt) << ", IEPF F1 " << F3(iepf);
+    EXPECT_LE(std::abs(lt - iepf), kTarget)
+        << Describe(p) << ": LT F1 " << F3(lt) << ", IEPF F1 " << F3(iepf);
   }
 }
 

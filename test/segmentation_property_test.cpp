@@ -201,17 +201,21 @@ TEST(SegmenterProperty, IepfResidualsWithinThreshold) {
 }
 
 TEST(SegmenterProperty, LtResidualsNearThreshold) {
-  // LT tests each point against the line fitted before it; the final refit of all points may
-  // move the line, so the bound is the threshold plus a quarter (measured worst here: 1.15-1.2 T;
-  // with 15 % dropouts bridged, 1.30 T at the end of a 5 cm-sigma wall at 1 m: 1.35 T there).
+  // LT tests each point against the line fitted before it, at T(r) with its noise floor raised
+  // by TestScale(n) (largest at the seed); the final refit of all points may move the line, so
+  // the bound is that threshold plus a third (measured worst here: 1.31 T, at 50 m on a wall
+  // with 1 % dropouts; with 15 % dropouts bridged, 1.30 T at the end of a 5 cm-sigma wall at
+  // 1 m: 1.35 T there).
   LtSegmenter lt;
   const RangeThreshold& t = lt.params().distance;
+  const double floor_scale = lt.params().TestScale(lt.params().seed_points);
   for (const Case& c : AllCases()) {
     SCOPED_TRACE(c.trace);
-    const double bound = c.many_dropouts ? 1.35 : 1.25;
+    const double bound = c.many_dropouts ? 1.35 : 1.33;
+    const ScanThreshold scan_t = ScanThreshold::For(t, c.sim.scan.sensor.range_noise_m);
     for (const Segment& s : lt.Run(c.sim.scan).segments) {
       const double r_max = MaxRange(c.sim.scan, s);
-      EXPECT_LE(s.max_residual_m, bound * t.At(r_max, c.sim.scan.sensor.range_noise_m))
+      EXPECT_LE(s.max_residual_m, bound * scan_t.At(r_max, floor_scale))
           << "beams " << s.first_beam << ".." << s.last_beam;
     }
   }
@@ -227,12 +231,12 @@ void ExpectStreamingEqualsBatch(Segmenter& seg) {
     seg.Begin(scan.sensor);
     for (std::size_t i = 0; i < scan.size(); ++i) {
       if (auto s = seg.Push(scan.ranges_m[i], scan.angles_rad[i])) {
-        // Emitted as soon as closed: its last beam is at most the beam just pushed.
+        // Emitted once complete: its last beam is before the beam just pushed.
         EXPECT_LT(s->last_beam, static_cast<int>(i));
         streamed.push_back(*s);
       }
     }
-    if (auto s = seg.End()) streamed.push_back(*s);
+    while (auto s = seg.End()) streamed.push_back(*s);
     ASSERT_EQ(streamed.size(), batch.segments.size());
     for (std::size_t i = 0; i < streamed.size(); ++i) {
       EXPECT_EQ(streamed[i].first_beam, batch.segments[i].first_beam);

@@ -229,7 +229,7 @@ std::vector<std::pair<int, Segment>> Stream(Seg& seg, const Scan& scan) {
   for (std::size_t i = 0; i < scan.size(); ++i) {
     if (auto s = seg.Push(scan.ranges_m[i], scan.angles_rad[i])) out.emplace_back(static_cast<int>(i), *s);
   }
-  if (auto s = seg.End()) out.emplace_back(static_cast<int>(scan.size()), *s);
+  while (auto s = seg.End()) out.emplace_back(static_cast<int>(scan.size()), *s);
   return out;
 }
 

@@ -269,9 +269,8 @@ class Session {
   void EndStream() {
     if (stream_ended_) return;
     stream_ended_ = true;
-    if (auto seg = opt_.stream_algorithm == navmap::Algorithm::kSef ? sef_.End() : lt_.End()) {
-      streamed_.push_back(std::move(*seg));
-    }
+    const bool sef = opt_.stream_algorithm == navmap::Algorithm::kSef;
+    while (auto seg = sef ? sef_.End() : lt_.End()) streamed_.push_back(std::move(*seg));
   }
   // A completed scan is queued and tracked by its own handler, one scan per handler: a chunk
   // of bytes that completes several scans never holds the loop for more than one scan, so

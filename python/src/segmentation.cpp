@@ -177,7 +177,7 @@ void DefSuccessive(Cls& cls) {
   cls.def_property_readonly("params", [](const Seg& s) { return s.params(); });
   cls.def("begin", &Seg::Begin, "sensor"_a, "Starts a new scan.");
   cls.def("push", &Seg::Push, "range_m"_a, "angle_rad"_a,
-          "Feeds the next beam (in increasing angle); returns the Segment it closed, or None.");
+          "Feeds the next beam (in increasing angle); returns a Segment it completed, or None.");
   cls.def(
       "push_beams",
       [](Seg& s, const py::handle& ranges, const py::handle& angles) {
@@ -190,7 +190,15 @@ void DefSuccessive(Cls& cls) {
         return out;
       },
       "ranges"_a, "angles"_a, "Pushes several beams; returns the segments they closed.");
-  cls.def("end", &Seg::End, "Ends the scan; returns the last open Segment, or None.");
+  cls.def(
+      "end",
+      [](Seg& s) {
+        std::vector<Segment> out;
+        while (auto seg = s.End()) out.push_back(std::move(*seg));
+        return out;
+      },
+      "Ends the scan; returns the segments still due (the last open one; with LT also one held\n"
+      "for its boundary), as a list.");
   cls.def_property_readonly("stream_diagnostics", &Seg::stream_diagnostics,
                             "diagnostics of the scan being streamed");
 }

@@ -86,9 +86,7 @@ def test_successive_equals_batch(cls, sena_scans):
             segment = segmenter.push(float(r), float(a))
             if segment is not None:
                 streamed.append(segment)
-        last = segmenter.end()
-        if last is not None:
-            streamed.append(last)
+        streamed += segmenter.end()
         assert [s.start + s.end for s in streamed] == [s.start + s.end for s in batch]
         assert [s.num_points for s in streamed] == [s.num_points for s in batch]
         assert segmenter.stream_diagnostics.segments == len(batch)

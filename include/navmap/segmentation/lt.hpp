@@ -8,6 +8,18 @@
 /// if they were not there. The first `seed_points` (valid) points of a segment are taken without
 /// the test, since a line through two noisy points has no direction.
 ///
+/// Statistical test (LtParams::noise_alpha > 0, the default): T(r) is read as the 3-sigma bound
+/// of one point, as in IEPF, and its noise floor is raised by LtParams::TestScale(n): the
+/// Bonferroni level z(n + 1) times the spread of the line's own prediction one spacing beyond
+/// n points, so that a long noisy wall is not cut by its largest deviation and a short line's
+/// uncertain direction does not cut it either. noise_alpha = 0 gives the paper's fixed test.
+///
+/// Boundary: LT takes a point while it is within the threshold of the line so far, so the first
+/// points past a corner join the wall before it. When the test ends a segment, the boundary is
+/// moved back, by at most seed_points points, to where the points around it fit the segment's
+/// line and the next segment's seed line best (the next segment then starts there). The
+/// successive API therefore holds a segment until the next has its seed.
+///
 /// The moments of the points so far are their sums relative to the segment's first point, the
 /// refit's arithmetic (LineMoments::Of): point n's test needs the sums of the points before it,
 /// which take one addition per point, not the line fitted to them. The successive API adds one
@@ -70,18 +82,22 @@ class LtRule {
  public:
   using Params = LtParams;
   static constexpr bool kStateless = false;  // Accept updates the sums of the run
+  static constexpr bool kResolvesBoundary = true;  // see Resolve
   explicit LtRule(const LtParams& p) : p_(p) {}
 
   void Prepare(const ScanPoints& pts) {
     gap_.Update(p_.breakpoint, pts.dphi_rad, pts.range_noise_m);
     distance_ = ScanThreshold::For(p_.distance, pts.range_noise_m);
+    GrowScale(static_cast<long>(pts.size()) + 1);
   }
   void Start(const ScanPoints& pts, int j) { sums_.Start(pts.xy[static_cast<std::size_t>(j)]); }
   bool Accept(const ScanPoints& pts, int j) {
+    ended_by_test_ = false;
     if (!gap_.Links(pts, j)) return false;
     const auto k = static_cast<std::size_t>(j);
     if (sums_.n >= p_.seed_points &&
-        sums_.Moments().FartherThan(pts.xy[k], distance_.At(pts.range_m[k]))) {
+        sums_.Moments().FartherThan(pts.xy[k], distance_.At(pts.range_m[k], Scale(sums_.n)))) {
+      ended_by_test_ = true;
       return false;
     }
     sums_.Add(pts.xy[k]);
@@ -91,6 +107,19 @@ class LtRule {
   /// their moments (LineMoments::Of of their points, the very same bits).
   void FindAll(const ScanPoints& pts, RunFinder& runs, std::vector<PointRange>& out,
                std::vector<LineMoments>& moments);
+
+  /// Boundary resolution (kResolvesBoundary): whether the last Accept that failed was the point
+  /// test (not a gap), the line of the run so far, and the number of its points.
+  [[nodiscard]] bool ended_by_test() const { return ended_by_test_; }
+  [[nodiscard]] Line RunLine() const { return sums_.Moments().Fit(); }
+  [[nodiscard]] long run_points() const { return sums_.n; }
+  [[nodiscard]] long seed_points() const { return p_.seed_points; }
+  /// Where the run starting at s starts instead, given the run a before it and a's line.
+  [[nodiscard]] int Resolve(const ScanPoints& pts, PointRange a, const Line& la, int s) const {
+    return Boundary(pts, a, la, RunLine(), s);
+  }
+  /// The run is [first, last] from now on (its sums restarted).
+  void Restart(const ScanPoints& pts, int first, int last) { Restart(sums_, pts.xy.data(), first, last); }
 
   /// The largest beam gap a segment can span (see GapBound).
   [[nodiscard]] int max_gap() const { return gap_.max_gap(); }
@@ -105,6 +134,7 @@ class LtRule {
     Eigen::Vector2d s[kBlock], ss[kBlock];
     Eigen::Vector2d sxy_n[kBlock];  ///< (sxy, 1 / n): written and read a pair at a time
     long n[kBlock];
+    double scale[kBlock];  ///< LtParams::TestScale(n)
   };
   // Which points of a block are surely farther than their threshold (bit i: point j + i), and
   // which are within rounding of it, where FartherThan decides.
@@ -124,14 +154,32 @@ class LtRule {
   Verdicts TestScalar(const ScanPoints& pts, int j, int size, const Eigen::Vector2d& origin,
                       const Block& b) const;
 #endif
+  int Boundary(const ScanPoints& pts, PointRange a, const Line& la, const Line& lb, int s) const;
   static bool TestOne(const Eigen::Vector2d& origin, const Eigen::Vector2d& s,
                       const Eigen::Vector2d& ss, double sxy, double inv_n, const Eigen::Vector2d& p,
                       double t, bool& unsure);
+
+  // LtParams::TestScale(n), worked out once per count: the successive API grows it as a line
+  // grows, the batch API to the scan's size in Prepare.
+  void GrowScale(long n) {
+    for (auto k = static_cast<long>(scale_.size()); k <= n; ++k) scale_.push_back(p_.TestScale(k));
+  }
+  double Scale(long n) {
+    if (n >= static_cast<long>(scale_.size())) GrowScale(n);
+    return scale_[static_cast<std::size_t>(n)];
+  }
+
+  static void Restart(ShiftedSums& sums, const Eigen::Vector2d* xy, int first, int last) {
+    sums.Start(xy[first]);
+    for (int i = first + 1; i <= last; ++i) sums.Add(xy[i]);
+  }
 
   LtParams p_;
   GapBound gap_;
   ScanThreshold distance_;
   ShiftedSums sums_;
+  std::vector<double> scale_;
+  bool ended_by_test_ = false;
 };
 
 // Point j + i of a block gets the sums of the points before it, and is tested as
@@ -225,7 +273,8 @@ inline LtRule::Verdicts LtRule::TestSse2(const ScanPoints& pts, int j, int size,
     const __m128d nn = select(first, norm1, norm2);
     const __m128d d = select(first, d1, d2);
     // ScanThreshold::At: std::max(base + per * r, floor), of finite positive values
-    const __m128d t = _mm_max_pd(_mm_add_pd(base, _mm_mul_pd(per, _mm_loadu_pd(range_m + i))), floor);
+    const __m128d t = _mm_max_pd(_mm_add_pd(base, _mm_mul_pd(per, _mm_loadu_pd(range_m + i))),
+                                 _mm_mul_pd(floor, _mm_loadu_pd(b.scale + i)));
     const __m128d dd = _mm_mul_pd(d, d), bound = _mm_mul_pd(_mm_mul_pd(t, t), nn);
     // sure: nn > 0 (else the (0, 1) axis), and bound in [1e-300, inf)
     const __m128d sure = _mm_and_pd(_mm_and_pd(_mm_cmpgt_pd(nn, zero), _mm_cmpge_pd(bound, tiny)),
@@ -247,7 +296,7 @@ inline LtRule::Verdicts LtRule::TestScalar(const ScanPoints& pts, int j, int siz
   for (int i = 0; i < size; ++i) {
     bool unsure = false;
     const bool far = TestOne(origin, b.s[i], b.ss[i], b.sxy_n[i].x(), b.sxy_n[i].y(), xy[i],
-                             distance_.At(range_m[i]), unsure);
+                             distance_.At(range_m[i], b.scale[i]), unsure);
     v.far |= (far ? 1u : 0u) << i;
     v.unsure |= (unsure ? 1u : 0u) << i;
   }
@@ -311,7 +360,9 @@ __attribute__((target("avx"))) inline LtRule::Verdicts LtRule::TestAvx(
     // first ? norm1 : norm2 and first ? d1 : d2, bitwise
     const __m256d nn = _mm256_or_pd(_mm256_and_pd(first, norm1), _mm256_andnot_pd(first, norm2));
     const __m256d d = _mm256_or_pd(_mm256_and_pd(first, d1), _mm256_andnot_pd(first, d2));
-    const __m256d t = _mm256_max_pd(_mm256_add_pd(base, _mm256_mul_pd(per, _mm256_loadu_pd(range_m + i))), floor);
+    const __m256d t =
+        _mm256_max_pd(_mm256_add_pd(base, _mm256_mul_pd(per, _mm256_loadu_pd(range_m + i))),
+                      _mm256_mul_pd(floor, _mm256_loadu_pd(b.scale + i)));
     const __m256d dd = _mm256_mul_pd(d, d), bound = _mm256_mul_pd(_mm256_mul_pd(t, t), nn);
     const __m256d sure = _mm256_and_pd(
         _mm256_and_pd(_mm256_cmp_pd(nn, zero, _CMP_GT_OQ), _mm256_cmp_pd(bound, tiny, _CMP_GE_OQ)),
@@ -335,12 +386,23 @@ inline void LtRule::FindAll(const ScanPoints& pts, RunFinder& runs, std::vector<
   const double* range_m = pts.range_m.data();
   const long seed = p_.seed_points;
   Block b;
+  bool after_test = false;
   for (int s = 0; s < m;) {
     ShiftedSums sums;
     sums.Start(xy[s]);
     int j = s + 1;  // the next point to decide
     // The seed: taken while linked, without the test.
     while (j < m && sums.n < seed && link[j]) sums.Add(xy[j++]);
+    // The segment before, if the test ended it at s: its boundary with this one (Resolve).
+    if (after_test && sums.n >= seed) {
+      const int k = Boundary(pts, out.back(), moments.back().Fit(), sums.Moments().Fit(), s);
+      if (k < s) {
+        out.back().last = k - 1;
+        moments.back() = MomentsOf(pts, out.back());
+        s = k;
+        Restart(sums, xy, s, j - 1);
+      }
+    }
     // Then blocks of 4, 8, 8, ... points: a segment that ends soon costs little.
     int size = 4;
     LineMoments closing;  // the moments of the segment, once it is closed in a block
@@ -348,7 +410,7 @@ inline void LtRule::FindAll(const ScanPoints& pts, RunFinder& runs, std::vector<
     while (!closed && j < m && link[j]) {
       if (j + size > m) {  // the scan's last few points: one by one, as Accept does
         bool unsure = false;
-        const double t = distance_.At(range_m[j]);
+        const double t = distance_.At(range_m[j], Scale(sums.n));
         const bool far = TestOne(sums.origin, sums.s, sums.ss, sums.sxy,
                                  detail::InverseCount(sums.n), xy[j], t, unsure);
         if (unsure ? sums.Moments().FartherThan(xy[j], t) : far) break;
@@ -361,6 +423,7 @@ inline void LtRule::FindAll(const ScanPoints& pts, RunFinder& runs, std::vector<
         b.ss[i] = sums.ss;
         b.sxy_n[i] = {sums.sxy, detail::InverseCount(sums.n)};
         b.n[i] = sums.n;
+        b.scale[i] = Scale(sums.n);
         sums.Add(xy[j + i]);
       }
       const Verdicts v = Test(pts, j, size, sums.origin, b);
@@ -373,7 +436,8 @@ inline void LtRule::FindAll(const ScanPoints& pts, RunFinder& runs, std::vector<
         const LineMoments before = LineMoments::FromShiftedSums(
             b.n[i], sums.origin, b.s[i].x(), b.s[i].y(), b.ss[i].x(), b.ss[i].y(), b.sxy_n[i].x());
         const bool decided = !((linked >> i) & 1u) || ((v.far >> i) & 1u);
-        if (decided || before.FartherThan(xy[j + i], distance_.At(range_m[j + i]))) {
+        if (decided ||
+            before.FartherThan(xy[j + i], distance_.At(range_m[j + i], b.scale[i]))) {
           j += i;  // back to the first point that failed
           closing = before;
           closed = true;
@@ -385,8 +449,31 @@ inline void LtRule::FindAll(const ScanPoints& pts, RunFinder& runs, std::vector<
     }
     out.push_back({s, j - 1});
     moments.push_back(closed ? closing : sums.Moments());
+    after_test = j < m && link[j];  // the test ended it, not a gap or the scan's end
     s = j;
   }
+}
+
+// Where the later of two neighbouring segments a = [.., s - 1] and b = [s, ..) starts (s or
+// before it): the point k in the last seed_points points of a (a keeping seed_points points)
+// that minimises the squared distances of the points in [k, s) from b's line plus those of the
+// points before k from a's; s on a tie. cost(k) - cost(s) = sum over [k, s) of db^2 - da^2.
+inline int LtRule::Boundary(const ScanPoints& pts, PointRange a, const Line& la, const Line& lb,
+                            int s) const {
+  const int seed = static_cast<int>(p_.seed_points);
+  const int lo = std::max(a.first + seed, s - seed);
+  const Eigen::Vector2d* xy = pts.xy.data();
+  int best = s;
+  double cost = 0.0, best_cost = 0.0;
+  for (int k = s - 1; k >= lo; --k) {
+    const double da = la.Distance(xy[k]), db = lb.Distance(xy[k]);
+    cost += db * db - da * da;
+    if (cost < best_cost) {
+      best_cost = cost;
+      best = k;
+    }
+  }
+  return best;
 }
 
 using LtSegmenter = SuccessiveSegmenter<LtRule>;

@@ -82,6 +82,10 @@ struct ScanThreshold {
   [[nodiscard]] double At(double range_m) const {
     return std::max(base_m + per_range * range_m, floor_m);
   }
+  /// The threshold with the noise floor raised by `floor_scale` (LT's statistical test).
+  [[nodiscard]] double At(double range_m, double floor_scale) const {
+    return std::max(base_m + per_range * range_m, floor_m * floor_scale);
+  }
 };
 
 /// Borges & Aldon's adaptive breakpoint detector: successive points p_a, p_b belong to
@@ -197,8 +201,29 @@ inline std::vector<Violation> SefParams::Validate() const { return params::Valid
 struct LtParams {
   RangeThreshold distance{0.03, 0.005};  ///< point-to-line threshold
   int seed_points = 4;  ///< points taken before the first test (a 2-point line is noise) [count], >= 2
+  /// Significance level of the statistical point test (lt.hpp): point n + 1 ends a line of n
+  /// points when it lies beyond z sigma of the line's prediction there, z the two-sided normal
+  /// quantile at 1 - alpha / (n + 1) and the prediction's spread the fit's own; 0: the paper's
+  /// fixed test (beyond T(r)). [1], in [0, 1)
+  double noise_alpha = 0.01;
   BreakpointParams breakpoint;  ///< gaps between successive points also end a segment
   PostParams post;
+
+  /// Whether the statistical test is on: noise_alpha > 0 and the threshold has a noise floor.
+  [[nodiscard]] bool Statistical() const { return noise_alpha > 0.0 && distance.noise_sigmas > 0.0; }
+  /// The factor on T(r) for the test of the point after a line of n points (1 when not
+  /// Statistical()). T(r) / noise_sigmas is the point's sigma (as in IEPF). The distance of the
+  /// next point from the least-squares line of n evenly spaced points has the variance
+  /// sigma^2 (1 + 1/n + 3 (n + 1) / (n (n - 1))): its own noise plus the fit's error extrapolated
+  /// one spacing beyond the end. Over a line of N points the tests of points 2 .. N at
+  /// 1 - alpha / n split it with probability about alpha (ln N + 0.6).
+  [[nodiscard]] double TestScale(long n) const {
+    if (!Statistical() || n < 2) return 1.0;
+    const double m = static_cast<double>(n);
+    const double z = detail::TwoSidedNormalQuantile(noise_alpha / (m + 1.0));
+    const double spread = std::sqrt(1.0 + 1.0 / m + 3.0 * (m + 1.0) / (m * (m - 1.0)));
+    return std::max(1.0, z * spread / distance.noise_sigmas);
+  }
 
   [[nodiscard]] std::vector<Violation> Validate() const;
 };
@@ -211,6 +236,8 @@ struct params::Table<LtParams> {
       params::Nested("distance", &LtParams::distance, "point-to-line threshold"),
       params::Number("seed_points", &LtParams::seed_points, "count", R::Ge(2),
                      "points taken before the first test"),
+      params::Number("noise_alpha", &LtParams::noise_alpha, "1", R::Ge(0).Lt(1),
+                     "significance of the statistical point test; 0: the fixed test"),
       params::Nested("breakpoint", &LtParams::breakpoint, "gaps between successive points"),
       params::Nested("post", &LtParams::post, "post-processing"));
 };

@@ -11,7 +11,8 @@
 ///   navmap::SefSegmenter sef;                      // batch
 ///   navmap::SegmentationResult r = sef.Run(scan);
 ///   sef.Begin(scan.sensor);                        // successive: push beams as they arrive
-///   if (auto seg = sef.Push(range_m, angle_rad)) { ... }  // ... and sef.End() at the end
+///   if (auto seg = sef.Push(range_m, angle_rad)) { ... }
+///   while (auto seg = sef.End()) { ... }           // at the end of the scan
 
 #include <algorithm>
 #include <cmath>

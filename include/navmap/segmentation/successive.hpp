@@ -11,7 +11,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <optional>
+#include <type_traits>
 #include <vector>
 
 #include "navmap/error.hpp"
@@ -21,12 +23,28 @@
 
 namespace navmap {
 
+namespace detail {
+/// Rule::kResolvesBoundary if the rule declares it, else false.
+template <class Rule, class = void>
+struct ResolvesBoundary : std::false_type {};
+template <class Rule>
+struct ResolvesBoundary<Rule, std::void_t<decltype(Rule::kResolvesBoundary)>>
+    : std::bool_constant<Rule::kResolvesBoundary> {};
+}  // namespace detail
+
 /// Runs a Rule over the points (the valid beams). Rule provides: Params; explicit
 /// Rule(const Params&); void Prepare(const ScanPoints&); void Start(const ScanPoints&, int j);
 /// bool Accept(const ScanPoints&, int j) (j-1 is the run's last point; updates the state);
 /// int max_gap() (the largest beam gap a run can span: a dropout of more beams closes it at
 /// once); const PostParams& post(); const RangeThreshold& trim_threshold(); and
 /// static constexpr bool kStateless: true when Accept(j) depends on points j-1 and j alone.
+/// A rule with static constexpr bool kResolvesBoundary = true (LT) moves the boundary between a
+/// run its test ended and the next one once that one has its seed (seed_points()): then
+/// ended_by_test(), RunLine(), run_points(), Resolve(pts, a, a_line, s) and Restart(pts, first,
+/// last). The successive API holds such a run until the next one has its seed, so a segment can
+/// come a few beams after the beam that closed it, and one beam can complete two segments: Push
+/// returns one and keeps the other for the next call, and End() is called until it returns
+/// nothing.
 /// A stateless rule also provides void LinkAll(const ScanPoints&, unsigned char* link), which
 /// sets link[j] = Accept(j) for every j in [1, size); a stateful one
 /// void FindAll(const ScanPoints&, RunFinder&, std::vector<PointRange>&,
@@ -99,9 +117,36 @@ class SuccessiveSegmenter {
     open_ = false;
     prepared_ = false;
     last_angle_rad_ = 0.0;
+    pending_.reset();
+    ready_.clear();
+    ended_ = false;
   }
-  /// Feeds the next beam (in increasing angle); returns the segment it closed, if any.
+  /// Feeds the next beam (in increasing angle); returns a segment it completed, if any (the
+  /// oldest one not yet returned).
   std::optional<Segment> Push(double range_m, double angle_rad) {
+    PushBeam(range_m, angle_rad);
+    return PopReady();
+  }
+  /// Ends the scan; returns the next segment not yet returned, if any. Called until it returns
+  /// nothing (with boundary resolution, two segments can still be due).
+  std::optional<Segment> End() {
+    if (!ended_) {
+      ended_ = true;
+      ClosePending();
+      Emit(Close(stream_.size() - 1));
+    }
+    return PopReady();
+  }
+  /// Diagnostics of the scan being streamed.
+  [[nodiscard]] const SegmentationDiagnostics& stream_diagnostics() const { return stream_diag_; }
+
+ private:
+  static const Params& Checked(const Params& p) {
+    ThrowIfInvalid(p.Validate());
+    return p;
+  }
+
+  void PushBeam(double range_m, double angle_rad) {
     const int i = stream_.num_beams;
     if (stream_.dphi_rad <= 0.0 && i == 1) stream_.dphi_rad = std::abs(angle_rad - last_angle_rad_);
     last_angle_rad_ = angle_rad;
@@ -124,22 +169,15 @@ class SuccessiveSegmenter {
       rule_.Prepare(stream_);
       prepared_ = true;
     }
-    if (valid) return Emit(Step(stream_, j));
+    if (valid) {
+      Step(stream_, j);
+      return;
+    }
     // An invalid beam: the run stays open while a later point could still bridge the gap.
     if (open_ && (!prepared_ || i + 1 - stream_.beam.back() > rule_.max_gap())) {
-      return Emit(Close(j - 1));
+      ClosePending();
+      Emit(Close(j - 1));
     }
-    return std::nullopt;
-  }
-  /// Ends the scan; returns the last open segment, if any.
-  std::optional<Segment> End() { return Emit(Close(stream_.size() - 1)); }
-  /// Diagnostics of the scan being streamed.
-  [[nodiscard]] const SegmentationDiagnostics& stream_diagnostics() const { return stream_diag_; }
-
- private:
-  static const Params& Checked(const Params& p) {
-    ThrowIfInvalid(p.Validate());
-    return p;
   }
 
   const Eigen::Vector2d& CosSin(int i, double angle_rad) {
@@ -155,24 +193,68 @@ class SuccessiveSegmenter {
     return trig_[k];
   }
 
-  // Advances the run by point j; returns the range that point j closed, if any.
-  std::optional<PointRange> Step(const ScanPoints& pts, int j) {
-    if (open_ && rule_.Accept(pts, j)) return std::nullopt;
-    std::optional<PointRange> closed = Close(j - 1);
+  // Advances the run by point j; the ranges it completes go to ready_.
+  void Step(const ScanPoints& pts, int j) {
+    if (open_ && rule_.Accept(pts, j)) {
+      ResolvePending(pts, j);
+      return;
+    }
+    const std::optional<PointRange> closed = Close(j - 1);
+    ClosePending();  // the run after it ended before its seed: nothing to resolve
+    if constexpr (kResolves) {
+      if (closed && rule_.ended_by_test()) {
+        pending_ = closed;
+        pending_line_ = rule_.RunLine();
+      } else {
+        Emit(closed);
+      }
+    } else {
+      Emit(closed);
+    }
     open_ = true;
     first_ = j;
     rule_.Start(pts, j);
-    return closed;
+  }
+  // Once the run after a held one has its seed (point j its last), their boundary is resolved
+  // as the batch API resolves it, and the held one is complete.
+  void ResolvePending(const ScanPoints& pts, int j) {
+    if constexpr (kResolves) {
+      if (!pending_ || rule_.run_points() < rule_.seed_points()) return;
+      const int k = rule_.Resolve(pts, *pending_, pending_line_, first_);
+      if (k < first_) {
+        pending_->last = k - 1;
+        first_ = k;
+        rule_.Restart(pts, k, j);
+      }
+      ClosePending();
+    } else {
+      (void)pts;
+      (void)j;
+    }
+  }
+  void ClosePending() {
+    if (pending_) Emit(pending_);
+    pending_.reset();
   }
   std::optional<PointRange> Close(int last) {
     if (!open_) return std::nullopt;
     open_ = false;
     return PointRange{first_, last};
   }
-  std::optional<Segment> Emit(std::optional<PointRange> r) {
-    if (!r) return std::nullopt;
-    return RefitSegment(stream_, *r, rule_.post(), rule_.trim_threshold(), stream_diag_);
+  void Emit(std::optional<PointRange> r) {
+    if (!r) return;
+    if (auto s = RefitSegment(stream_, *r, rule_.post(), rule_.trim_threshold(), stream_diag_)) {
+      ready_.push_back(*s);
+    }
   }
+  std::optional<Segment> PopReady() {
+    if (ready_.empty()) return std::nullopt;
+    Segment s = ready_.front();
+    ready_.pop_front();
+    return s;
+  }
+
+  static constexpr bool kResolves = detail::ResolvesBoundary<Rule>::value;
 
   Params params_;
   Rule rule_;        // the successive API's
@@ -192,6 +274,10 @@ class SuccessiveSegmenter {
   SegmentationDiagnostics stream_diag_;
   bool prepared_ = false;
   double last_angle_rad_ = 0.0;
+  std::optional<PointRange> pending_;  // a run the test ended, held until the next has its seed
+  Line pending_line_;                  // its line
+  std::deque<Segment> ready_;          // completed segments not yet returned
+  bool ended_ = false;                 // End() has closed the scan
 };
 
 }  // namespace navmap
