@@ -133,8 +133,7 @@ class LtRule {
   struct Block {
     Eigen::Vector2d s[kBlock], ss[kBlock];
     Eigen::Vector2d sxy_n[kBlock];  ///< (sxy, 1 / n): written and read a pair at a time
-    long n[kBlock];
-    double scale[kBlock];  ///< LtParams::TestScale(n)
+    long n[kBlock];  ///< n[i] = n[0] + i
   };
   // Which points of a block are surely farther than their threshold (bit i: point j + i), and
   // which are within rounding of it, where FartherThan decides.
@@ -232,6 +231,9 @@ inline LtRule::Verdicts LtRule::TestSse2(const ScanPoints& pts, int j, int size,
   Verdicts v;
   const Eigen::Vector2d* xy = pts.xy.data() + j;
   const double* range_m = pts.range_m.data() + j;
+  // TestScale(n) of each lane: n[i] = n[0] + i, read from the table (not from the block just
+  // written, which a wide load would have to wait for).
+  const double* scale = scale_.data() + b.n[0];
   // A lane whose minor axis is degenerate (FartherThan's (0, 1) fallback) is unsure too.
   const __m128d zero = _mm_setzero_pd(), half = _mm_set1_pd(0.5);
   const __m128d ox = _mm_set1_pd(origin.x()), oy = _mm_set1_pd(origin.y());
@@ -274,7 +276,7 @@ inline LtRule::Verdicts LtRule::TestSse2(const ScanPoints& pts, int j, int size,
     const __m128d d = select(first, d1, d2);
     // ScanThreshold::At: std::max(base + per * r, floor), of finite positive values
     const __m128d t = _mm_max_pd(_mm_add_pd(base, _mm_mul_pd(per, _mm_loadu_pd(range_m + i))),
-                                 _mm_mul_pd(floor, _mm_loadu_pd(b.scale + i)));
+                                 _mm_mul_pd(floor, _mm_loadu_pd(scale + i)));
     const __m128d dd = _mm_mul_pd(d, d), bound = _mm_mul_pd(_mm_mul_pd(t, t), nn);
     // sure: nn > 0 (else the (0, 1) axis), and bound in [1e-300, inf)
     const __m128d sure = _mm_and_pd(_mm_and_pd(_mm_cmpgt_pd(nn, zero), _mm_cmpge_pd(bound, tiny)),
@@ -293,10 +295,13 @@ inline LtRule::Verdicts LtRule::TestScalar(const ScanPoints& pts, int j, int siz
   Verdicts v;
   const Eigen::Vector2d* xy = pts.xy.data() + j;
   const double* range_m = pts.range_m.data() + j;
+  // TestScale(n) of each lane: n[i] = n[0] + i, read from the table (not from the block just
+  // written, which a wide load would have to wait for).
+  const double* scale = scale_.data() + b.n[0];
   for (int i = 0; i < size; ++i) {
     bool unsure = false;
     const bool far = TestOne(origin, b.s[i], b.ss[i], b.sxy_n[i].x(), b.sxy_n[i].y(), xy[i],
-                             distance_.At(range_m[i], b.scale[i]), unsure);
+                             distance_.At(range_m[i], scale[i]), unsure);
     v.far |= (far ? 1u : 0u) << i;
     v.unsure |= (unsure ? 1u : 0u) << i;
   }
@@ -323,6 +328,9 @@ __attribute__((target("avx"))) inline LtRule::Verdicts LtRule::TestAvx(
   Verdicts v;
   const Eigen::Vector2d* xy = pts.xy.data() + j;
   const double* range_m = pts.range_m.data() + j;
+  // TestScale(n) of each lane: n[i] = n[0] + i, read from the table (not from the block just
+  // written, which a wide load would have to wait for).
+  const double* scale = scale_.data() + b.n[0];
   const __m256d zero = _mm256_setzero_pd(), half = _mm256_set1_pd(0.5);
   const __m256d ox = _mm256_set1_pd(origin.x()), oy = _mm256_set1_pd(origin.y());
   const __m256d base = _mm256_set1_pd(distance_.base_m), per = _mm256_set1_pd(distance_.per_range);
@@ -362,7 +370,7 @@ __attribute__((target("avx"))) inline LtRule::Verdicts LtRule::TestAvx(
     const __m256d d = _mm256_or_pd(_mm256_and_pd(first, d1), _mm256_andnot_pd(first, d2));
     const __m256d t =
         _mm256_max_pd(_mm256_add_pd(base, _mm256_mul_pd(per, _mm256_loadu_pd(range_m + i))),
-                      _mm256_mul_pd(floor, _mm256_loadu_pd(b.scale + i)));
+                      _mm256_mul_pd(floor, _mm256_loadu_pd(scale + i)));
     const __m256d dd = _mm256_mul_pd(d, d), bound = _mm256_mul_pd(_mm256_mul_pd(t, t), nn);
     const __m256d sure = _mm256_and_pd(
         _mm256_and_pd(_mm256_cmp_pd(nn, zero, _CMP_GT_OQ), _mm256_cmp_pd(bound, tiny, _CMP_GE_OQ)),
@@ -423,7 +431,6 @@ inline void LtRule::FindAll(const ScanPoints& pts, RunFinder& runs, std::vector<
         b.ss[i] = sums.ss;
         b.sxy_n[i] = {sums.sxy, detail::InverseCount(sums.n)};
         b.n[i] = sums.n;
-        b.scale[i] = Scale(sums.n);
         sums.Add(xy[j + i]);
       }
       const Verdicts v = Test(pts, j, size, sums.origin, b);
@@ -437,7 +444,7 @@ inline void LtRule::FindAll(const ScanPoints& pts, RunFinder& runs, std::vector<
             b.n[i], sums.origin, b.s[i].x(), b.s[i].y(), b.ss[i].x(), b.ss[i].y(), b.sxy_n[i].x());
         const bool decided = !((linked >> i) & 1u) || ((v.far >> i) & 1u);
         if (decided ||
-            before.FartherThan(xy[j + i], distance_.At(range_m[j + i], b.scale[i]))) {
+            before.FartherThan(xy[j + i], distance_.At(range_m[j + i], Scale(b.n[i])))) {
           j += i;  // back to the first point that failed
           closing = before;
           closed = true;
