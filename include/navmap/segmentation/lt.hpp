@@ -109,8 +109,9 @@ class LtRule {
                std::vector<LineMoments>& moments);
 
   /// Boundary resolution (kResolvesBoundary): whether the last Accept that failed was the point
-  /// test (not a gap), the line of the run so far, and the number of its points.
+  /// test (not a gap), the moments and line of the run so far, and the number of its points.
   [[nodiscard]] bool ended_by_test() const { return ended_by_test_; }
+  [[nodiscard]] LineMoments RunMoments() const { return sums_.Moments(); }
   [[nodiscard]] Line RunLine() const { return sums_.Moments().Fit(); }
   [[nodiscard]] long run_points() const { return sums_.n; }
   [[nodiscard]] long seed_points() const { return p_.seed_points; }
@@ -406,7 +407,7 @@ inline void LtRule::FindAll(const ScanPoints& pts, RunFinder& runs, std::vector<
       const int k = Boundary(pts, out.back(), moments.back().Fit(), sums.Moments().Fit(), s);
       if (k < s) {
         out.back().last = k - 1;
-        moments.back() = MomentsOf(pts, out.back());
+        for (int i = s - 1; i >= k; --i) moments.back().Remove(xy[i]);  // as ResolvePending
         s = k;
         Restart(sums, xy, s, j - 1);
       }

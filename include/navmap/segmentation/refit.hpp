@@ -166,10 +166,11 @@ inline bool FinishStage(const ScanPoints& pts, const PostParams& post, const Ref
 
 /// Refits the candidate of points `range` into `s`, or returns false (counted in `diag`) if
 /// it does not pass the filters. `threshold` is the segmenter's point-to-line threshold, used
-/// as the floor of the mixed-pixel test.
+/// as the floor of the mixed-pixel test. `moments`, if not null, are those of `range`'s points
+/// (then not worked out again).
 inline bool RefitSegmentInto(const ScanPoints& pts, PointRange range, const PostParams& post,
                              const RangeThreshold& threshold, SegmentationDiagnostics& diag,
-                             Segment& s) {
+                             Segment& s, const LineMoments* moments = nullptr) {
   ++diag.candidates;
   // Trimming only removes points: a candidate already too small is dropped before any fit.
   if (range.size() < post.min_points) {
@@ -179,6 +180,8 @@ inline bool RefitSegmentInto(const ScanPoints& pts, PointRange range, const Post
   }
   detail::RefitWork w;
   w.range = range;
+  w.has_moments = moments != nullptr;
+  if (moments != nullptr) w.moments = *moments;
   detail::FitStage(pts, w);
   if (post.trim_mixed_pixels) {
     const auto limits = detail::TrimLimits::For(post, threshold, pts.range_noise_m);

@@ -204,7 +204,7 @@ class SuccessiveSegmenter {
     if constexpr (kResolves) {
       if (closed && rule_.ended_by_test()) {
         pending_ = closed;
-        pending_line_ = rule_.RunLine();
+        pending_moments_ = rule_.RunMoments();
       } else {
         Emit(closed);
       }
@@ -220,9 +220,11 @@ class SuccessiveSegmenter {
   void ResolvePending(const ScanPoints& pts, int j) {
     if constexpr (kResolves) {
       if (!pending_ || rule_.run_points() < rule_.seed_points()) return;
-      const int k = rule_.Resolve(pts, *pending_, pending_line_, first_);
+      const int k = rule_.Resolve(pts, *pending_, pending_moments_.Fit(), first_);
       if (k < first_) {
         pending_->last = k - 1;
+        // Its moments without the points that move (in the batch API's order, so the same bits).
+        for (int i = first_ - 1; i >= k; --i) pending_moments_.Remove(pts.xy[static_cast<std::size_t>(i)]);
         first_ = k;
         rule_.Restart(pts, k, j);
       }
@@ -233,7 +235,7 @@ class SuccessiveSegmenter {
     }
   }
   void ClosePending() {
-    if (pending_) Emit(pending_);
+    if (pending_) Emit(pending_, &pending_moments_);
     pending_.reset();
   }
   std::optional<PointRange> Close(int last) {
@@ -241,10 +243,13 @@ class SuccessiveSegmenter {
     open_ = false;
     return PointRange{first_, last};
   }
-  void Emit(std::optional<PointRange> r) {
+  // Refits range r (with its moments, if given) into ready_ when it passes the filters.
+  void Emit(std::optional<PointRange> r, const LineMoments* moments = nullptr) {
     if (!r) return;
-    if (auto s = RefitSegment(stream_, *r, rule_.post(), rule_.trim_threshold(), stream_diag_)) {
-      ready_.push_back(*s);
+    Segment s;
+    if (RefitSegmentInto(stream_, *r, rule_.post(), rule_.trim_threshold(), stream_diag_, s,
+                         moments)) {
+      ready_.push_back(s);
     }
   }
   std::optional<Segment> PopReady() {
@@ -275,7 +280,7 @@ class SuccessiveSegmenter {
   bool prepared_ = false;
   double last_angle_rad_ = 0.0;
   std::optional<PointRange> pending_;  // a run the test ended, held until the next has its seed
-  Line pending_line_;                  // its line
+  LineMoments pending_moments_;        // its moments
   std::deque<Segment> ready_;          // completed segments not yet returned
   bool ended_ = false;                 // End() has closed the scan
 };
