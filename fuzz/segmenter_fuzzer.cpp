@@ -1,7 +1,9 @@
 /// @file
 /// The three segmenters on arbitrary scans: any range (NaN, inf, negative, 1e308), any beam
 /// spacing and any noise figure the sensor model accepts must give a result, never a crash or
-/// a hang. Input: 2 bytes of settings, then 8-byte little-endian doubles (the ranges).
+/// a hang, and SEF and LT streamed beam by beam too (segments in the scan, in order, finite, each
+/// returned once complete). Input: 2 bytes of settings, then 8-byte little-endian doubles (the
+/// ranges).
 
 #include <cmath>
 #include <cstddef>
@@ -11,9 +13,41 @@
 
 #include "navmap/geometry/angles.hpp"
 #include "navmap/limits.hpp"
+#include "navmap/segmentation/lt.hpp"
 #include "navmap/segmentation/segmenter.hpp"
+#include "navmap/segmentation/sef.hpp"
 
 using navmap::kPi;
+
+namespace {
+
+// Every segment lies in the scan, after the one before, with finite ends.
+void CheckSegments(const std::vector<navmap::Segment>& segments, const navmap::Scan& scan) {
+  int last = -1;
+  for (const navmap::Segment& segment : segments) {
+    const bool in_scan = segment.first_beam > last && segment.last_beam >= segment.first_beam &&
+                         static_cast<std::size_t>(segment.last_beam) < scan.size();
+    if (!in_scan || !segment.start.allFinite() || !segment.end.allFinite()) __builtin_trap();
+    last = segment.last_beam;
+  }
+}
+
+// The segments of `scan` streamed through `seg`, beam by beam.
+template <class Successive>
+std::vector<navmap::Segment> Stream(Successive& seg, const navmap::Scan& scan) {
+  std::vector<navmap::Segment> streamed;
+  seg.Begin(scan.sensor);
+  for (std::size_t i = 0; i < scan.size(); ++i) {
+    if (auto s = seg.Push(scan.ranges_m[i], scan.angles_rad[i])) {
+      if (s->last_beam >= static_cast<int>(i)) __builtin_trap();  // not completed yet
+      streamed.push_back(*s);
+    }
+  }
+  while (auto s = seg.End()) streamed.push_back(*s);
+  return streamed;
+}
+
+}  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size < 2) return 0;
@@ -35,10 +69,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   params.algorithm = static_cast<navmap::Algorithm>(settings % 3);
   navmap::Segmenter segmenter(params);
   const navmap::SegmentationResult result = segmenter.Run(scan);
-  for (const auto& segment : result.segments) {
-    const bool in_scan = segment.first_beam >= 0 && segment.last_beam >= segment.first_beam &&
-                         static_cast<std::size_t>(segment.last_beam) < scan.size();
-    if (!in_scan || !segment.start.allFinite() || !segment.end.allFinite()) __builtin_trap();
+  CheckSegments(result.segments, scan);
+  if (params.algorithm == navmap::Algorithm::kLt) {
+    navmap::LtSegmenter lt(params.lt);
+    CheckSegments(Stream(lt, scan), scan);
+  } else if (params.algorithm == navmap::Algorithm::kSef) {
+    navmap::SefSegmenter sef(params.sef);
+    CheckSegments(Stream(sef, scan), scan);
   }
   return 0;
 }
