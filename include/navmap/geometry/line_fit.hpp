@@ -151,6 +151,23 @@ class LineMoments {
         .FacingAwayFrom({0.0, 0.0});
   }
 
+  /// The total-least-squares line as an unnormalised normal and the centroid, for many squared
+  /// distances at one square root and one division: SquaredDistance(p) is
+  /// SquaredDistanceToFit(p) to rounding.
+  struct FitForm {
+    Eigen::Vector2d normal, centroid;
+    double inv_norm2 = 0.0;
+    [[nodiscard]] double SquaredDistance(const Eigen::Vector2d& p) const {
+      const double d = normal.dot(p - centroid);
+      return d * d * inv_norm2;
+    }
+  };
+  [[nodiscard]] FitForm Form() const {
+    const Eigen::Vector2d n = MinorAxis();
+    const double nn = n.squaredNorm();
+    return {n, centroid(), nn > 0.0 ? 1.0 / nn : 0.0};
+  }
+
   /// Squared distance of p from the total-least-squares line of the points so far, without
   /// trigonometry (the normal is the scatter matrix's minor eigenvector). 0 if undefined.
   [[nodiscard]] double SquaredDistanceToFit(const Eigen::Vector2d& p) const {

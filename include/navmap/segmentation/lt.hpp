@@ -109,15 +109,14 @@ class LtRule {
                std::vector<LineMoments>& moments);
 
   /// Boundary resolution (kResolvesBoundary): whether the last Accept that failed was the point
-  /// test (not a gap), the moments and line of the run so far, and the number of its points.
+  /// test (not a gap), the moments of the run so far, and the number of its points.
   [[nodiscard]] bool ended_by_test() const { return ended_by_test_; }
   [[nodiscard]] LineMoments RunMoments() const { return sums_.Moments(); }
-  [[nodiscard]] Line RunLine() const { return sums_.Moments().Fit(); }
   [[nodiscard]] long run_points() const { return sums_.n; }
   [[nodiscard]] long seed_points() const { return p_.seed_points; }
-  /// Where the run starting at s starts instead, given the run a before it and a's line.
-  [[nodiscard]] int Resolve(const ScanPoints& pts, PointRange a, const Line& la, int s) const {
-    return Boundary(pts, a, la, RunLine(), s);
+  /// Where the run starting at s starts instead, given the run a before it and a's moments.
+  [[nodiscard]] int Resolve(const ScanPoints& pts, PointRange a, const LineMoments& ma, int s) const {
+    return Boundary(pts, a, ma, sums_.Moments(), s);
   }
   /// The run is [first, last] from now on (its sums restarted).
   void Restart(const ScanPoints& pts, int first, int last) { Restart(sums_, pts.xy.data(), first, last); }
@@ -154,7 +153,8 @@ class LtRule {
   Verdicts TestScalar(const ScanPoints& pts, int j, int size, const Eigen::Vector2d& origin,
                       const Block& b) const;
 #endif
-  int Boundary(const ScanPoints& pts, PointRange a, const Line& la, const Line& lb, int s) const;
+  int Boundary(const ScanPoints& pts, PointRange a, const LineMoments& ma, const LineMoments& mb,
+               int s) const;
   static bool TestOne(const Eigen::Vector2d& origin, const Eigen::Vector2d& s,
                       const Eigen::Vector2d& ss, double sxy, double inv_n, const Eigen::Vector2d& p,
                       double t, bool& unsure);
@@ -404,7 +404,7 @@ inline void LtRule::FindAll(const ScanPoints& pts, RunFinder& runs, std::vector<
     while (j < m && sums.n < seed && link[j]) sums.Add(xy[j++]);
     // The segment before, if the test ended it at s: its boundary with this one (Resolve).
     if (after_test && sums.n >= seed) {
-      const int k = Boundary(pts, out.back(), moments.back().Fit(), sums.Moments().Fit(), s);
+      const int k = Boundary(pts, out.back(), moments.back(), sums.Moments(), s);
       if (k < s) {
         out.back().last = k - 1;
         for (int i = s - 1; i >= k; --i) moments.back().Remove(xy[i]);  // as ResolvePending
@@ -466,16 +466,17 @@ inline void LtRule::FindAll(const ScanPoints& pts, RunFinder& runs, std::vector<
 // before it): the point k in the last seed_points points of a (a keeping seed_points points)
 // that minimises the squared distances of the points in [k, s) from b's line plus those of the
 // points before k from a's; s on a tie. cost(k) - cost(s) = sum over [k, s) of db^2 - da^2.
-inline int LtRule::Boundary(const ScanPoints& pts, PointRange a, const Line& la, const Line& lb,
-                            int s) const {
+inline int LtRule::Boundary(const ScanPoints& pts, PointRange a, const LineMoments& ma,
+                            const LineMoments& mb, int s) const {
   const int seed = static_cast<int>(p_.seed_points);
   const int lo = std::max(a.first + seed, s - seed);
+  if (lo >= s) return s;
   const Eigen::Vector2d* xy = pts.xy.data();
+  const LineMoments::FitForm la = ma.Form(), lb = mb.Form();
   int best = s;
   double cost = 0.0, best_cost = 0.0;
   for (int k = s - 1; k >= lo; --k) {
-    const double da = la.Distance(xy[k]), db = lb.Distance(xy[k]);
-    cost += db * db - da * da;
+    cost += lb.SquaredDistance(xy[k]) - la.SquaredDistance(xy[k]);
     if (cost < best_cost) {
       best_cost = cost;
       best = k;

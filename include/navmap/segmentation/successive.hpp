@@ -40,8 +40,8 @@ struct ResolvesBoundary<Rule, std::void_t<decltype(Rule::kResolvesBoundary)>>
 /// static constexpr bool kStateless: true when Accept(j) depends on points j-1 and j alone.
 /// A rule with static constexpr bool kResolvesBoundary = true (LT) moves the boundary between a
 /// run its test ended and the next one once that one has its seed (seed_points()): then
-/// ended_by_test(), RunLine(), run_points(), Resolve(pts, a, a_line, s) and Restart(pts, first,
-/// last). The successive API holds such a run until the next one has its seed, so a segment can
+/// ended_by_test(), RunMoments(), run_points(), Resolve(pts, a, a_moments, s) and
+/// Restart(pts, first, last). The successive API holds such a run until the next one has its seed, so a segment can
 /// come a few beams after the beam that closed it, and one beam can complete two segments: Push
 /// returns one and keeps the other for the next call, and End() is called until it returns
 /// nothing.
@@ -220,7 +220,7 @@ class SuccessiveSegmenter {
   void ResolvePending(const ScanPoints& pts, int j) {
     if constexpr (kResolves) {
       if (!pending_ || rule_.run_points() < rule_.seed_points()) return;
-      const int k = rule_.Resolve(pts, *pending_, pending_moments_.Fit(), first_);
+      const int k = rule_.Resolve(pts, *pending_, pending_moments_, first_);
       if (k < first_) {
         pending_->last = k - 1;
         // Its moments without the points that move (in the batch API's order, so the same bits).
