@@ -3,7 +3,7 @@
 /// The machinery shared by the successive segmenters (SEF and LT): a rule decides, point by
 /// point (valid beam by valid beam), whether the next point continues the current run. The
 /// same rule serves the batch API and the successive API (push beams as they arrive; a segment
-/// is emitted as soon as it is closed): the batch loops make the rule's calls that Step() makes,
+/// is emitted once complete): the batch loops make the rule's calls that Step() makes,
 /// in the same order (or, for a rule that looks at two neighbours only, decide every pair with
 /// the same test), and both refit with the same code, so both produce identical segments.
 /// An invalid beam closes the open run only once no later point could bridge the gap (the
