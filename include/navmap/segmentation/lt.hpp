@@ -114,12 +114,11 @@ class LtRule {
   [[nodiscard]] LineMoments RunMoments() const { return sums_.Moments(); }
   [[nodiscard]] long run_points() const { return sums_.n; }
   [[nodiscard]] long seed_points() const { return p_.seed_points; }
-  /// Where the run starting at s starts instead, given the run a before it and a's moments.
-  [[nodiscard]] int Resolve(const ScanPoints& pts, PointRange a, const LineMoments& ma, int s) const {
-    return Boundary(pts, a, ma, sums_.Moments(), s);
+  /// The boundary step between run a (moments ma), which the test ended, and the run [s, last]
+  /// so far: a and ma lose the points that move, and the run restarts at the returned start.
+  int Resolve(const ScanPoints& pts, PointRange& a, LineMoments& ma, int s, int last) {
+    return ResolveBoundary(pts, a, ma, s, last, sums_);
   }
-  /// The run is [first, last] from now on (its sums restarted).
-  void Restart(const ScanPoints& pts, int first, int last) { Restart(sums_, pts.xy.data(), first, last); }
 
   /// The largest beam gap a segment can span (see GapBound).
   [[nodiscard]] int max_gap() const { return gap_.max_gap(); }
@@ -155,6 +154,11 @@ class LtRule {
 #endif
   int Boundary(const ScanPoints& pts, PointRange a, const LineMoments& ma, const LineMoments& mb,
                int s) const;
+  int ResolveBoundary(const ScanPoints& pts, PointRange& a, LineMoments& ma, int s, int last,
+                      ShiftedSums& sums) const;
+  // TestScale(n) of each lane of b: n[i] = n[0] + i, read from the table (not from the block
+  // just written, which a wide load would have to wait for).
+  [[nodiscard]] const double* LaneScales(const Block& b) const { return scale_.data() + b.n[0]; }
   static bool TestOne(const Eigen::Vector2d& origin, const Eigen::Vector2d& s,
                       const Eigen::Vector2d& ss, double sxy, double inv_n, const Eigen::Vector2d& p,
                       double t, bool& unsure);
@@ -167,11 +171,6 @@ class LtRule {
   double Scale(long n) {
     if (n >= static_cast<long>(scale_.size())) GrowScale(n);
     return scale_[static_cast<std::size_t>(n)];
-  }
-
-  static void Restart(ShiftedSums& sums, const Eigen::Vector2d* xy, int first, int last) {
-    sums.Start(xy[first]);
-    for (int i = first + 1; i <= last; ++i) sums.Add(xy[i]);
   }
 
   LtParams p_;
@@ -232,9 +231,7 @@ inline LtRule::Verdicts LtRule::TestSse2(const ScanPoints& pts, int j, int size,
   Verdicts v;
   const Eigen::Vector2d* xy = pts.xy.data() + j;
   const double* range_m = pts.range_m.data() + j;
-  // TestScale(n) of each lane: n[i] = n[0] + i, read from the table (not from the block just
-  // written, which a wide load would have to wait for).
-  const double* scale = scale_.data() + b.n[0];
+  const double* scale = LaneScales(b);
   // A lane whose minor axis is degenerate (FartherThan's (0, 1) fallback) is unsure too.
   const __m128d zero = _mm_setzero_pd(), half = _mm_set1_pd(0.5);
   const __m128d ox = _mm_set1_pd(origin.x()), oy = _mm_set1_pd(origin.y());
@@ -296,9 +293,7 @@ inline LtRule::Verdicts LtRule::TestScalar(const ScanPoints& pts, int j, int siz
   Verdicts v;
   const Eigen::Vector2d* xy = pts.xy.data() + j;
   const double* range_m = pts.range_m.data() + j;
-  // TestScale(n) of each lane: n[i] = n[0] + i, read from the table (not from the block just
-  // written, which a wide load would have to wait for).
-  const double* scale = scale_.data() + b.n[0];
+  const double* scale = LaneScales(b);
   for (int i = 0; i < size; ++i) {
     bool unsure = false;
     const bool far = TestOne(origin, b.s[i], b.ss[i], b.sxy_n[i].x(), b.sxy_n[i].y(), xy[i],
@@ -329,9 +324,7 @@ __attribute__((target("avx"))) inline LtRule::Verdicts LtRule::TestAvx(
   Verdicts v;
   const Eigen::Vector2d* xy = pts.xy.data() + j;
   const double* range_m = pts.range_m.data() + j;
-  // TestScale(n) of each lane: n[i] = n[0] + i, read from the table (not from the block just
-  // written, which a wide load would have to wait for).
-  const double* scale = scale_.data() + b.n[0];
+  const double* scale = LaneScales(b);
   const __m256d zero = _mm256_setzero_pd(), half = _mm256_set1_pd(0.5);
   const __m256d ox = _mm256_set1_pd(origin.x()), oy = _mm256_set1_pd(origin.y());
   const __m256d base = _mm256_set1_pd(distance_.base_m), per = _mm256_set1_pd(distance_.per_range);
@@ -404,13 +397,7 @@ inline void LtRule::FindAll(const ScanPoints& pts, RunFinder& runs, std::vector<
     while (j < m && sums.n < seed && link[j]) sums.Add(xy[j++]);
     // The segment before, if the test ended it at s: its boundary with this one (Resolve).
     if (after_test && sums.n >= seed) {
-      const int k = Boundary(pts, out.back(), moments.back(), sums.Moments(), s);
-      if (k < s) {
-        out.back().last = k - 1;
-        for (int i = s - 1; i >= k; --i) moments.back().Remove(xy[i]);  // as ResolvePending
-        s = k;
-        Restart(sums, xy, s, j - 1);
-      }
+      s = ResolveBoundary(pts, out.back(), moments.back(), s, j - 1, sums);
     }
     // Then blocks of 4, 8, 8, ... points: a segment that ends soon costs little.
     int size = 4;
@@ -483,6 +470,21 @@ inline int LtRule::Boundary(const ScanPoints& pts, PointRange a, const LineMomen
     }
   }
   return best;
+}
+
+// The boundary step itself, for both APIs (the same operations in the same order, so the same
+// bits): a = [.., s - 1] loses its points from Boundary's start on, its moments ma are downdated,
+// and the later run, [s, last] so far, restarts there with its sums.
+inline int LtRule::ResolveBoundary(const ScanPoints& pts, PointRange& a, LineMoments& ma, int s,
+                                   int last, ShiftedSums& sums) const {
+  const int k = Boundary(pts, a, ma, sums.Moments(), s);
+  if (k == s) return s;
+  const Eigen::Vector2d* xy = pts.xy.data();
+  a.last = k - 1;
+  for (int i = s - 1; i >= k; --i) ma.Remove(xy[i]);
+  sums.Start(xy[k]);
+  for (int i = k + 1; i <= last; ++i) sums.Add(xy[i]);
+  return k;
 }
 
 using LtSegmenter = SuccessiveSegmenter<LtRule>;

@@ -79,11 +79,8 @@ struct ScanThreshold {
   static ScanThreshold For(const RangeThreshold& t, double range_noise_m) {
     return {t.base_m, t.per_range, t.noise_sigmas * range_noise_m};
   }
-  [[nodiscard]] double At(double range_m) const {
-    return std::max(base_m + per_range * range_m, floor_m);
-  }
-  /// The threshold with the noise floor raised by `floor_scale` (LT's statistical test).
-  [[nodiscard]] double At(double range_m, double floor_scale) const {
+  /// The threshold at range_m, its noise floor raised by `floor_scale` (LT's statistical test).
+  [[nodiscard]] double At(double range_m, double floor_scale = 1.0) const {
     return std::max(base_m + per_range * range_m, floor_m * floor_scale);
   }
 };
@@ -210,7 +207,9 @@ struct LtParams {
   PostParams post;
 
   /// Whether the statistical test is on: noise_alpha > 0 and the threshold has a noise floor.
-  [[nodiscard]] bool Statistical() const { return noise_alpha > 0.0 && distance.noise_sigmas > 0.0; }
+  [[nodiscard]] bool Statistical() const {
+    return noise_alpha > 0.0 && distance.noise_sigmas > 0.0;
+  }
   /// The factor on T(r) for the test of the point after a line of n points (1 when not
   /// Statistical()). T(r) / noise_sigmas is the point's sigma (as in IEPF). The distance of the
   /// next point from the least-squares line of n evenly spaced points has the variance

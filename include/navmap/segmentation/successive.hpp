@@ -40,9 +40,9 @@ struct ResolvesBoundary<Rule, std::void_t<decltype(Rule::kResolvesBoundary)>>
 /// static constexpr bool kStateless: true when Accept(j) depends on points j-1 and j alone.
 /// A rule with static constexpr bool kResolvesBoundary = true (LT) moves the boundary between a
 /// run its test ended and the next one once that one has its seed (seed_points()): then
-/// ended_by_test(), RunMoments(), run_points(), Resolve(pts, a, a_moments, s) and
-/// Restart(pts, first, last). The successive API holds such a run until the next one has its seed, so a segment can
-/// come a few beams after the beam that closed it, and one beam can complete two segments: Push
+/// ended_by_test(), RunMoments(), run_points() and Resolve(pts, a, a_moments, s, last). The
+/// successive API holds such a run until the next one has its seed, so a segment can come a
+/// few beams after the beam that closed it, and one beam can complete two segments: Push
 /// returns one and keeps the other for the next call, and End() is called until it returns
 /// nothing.
 /// A stateless rule also provides void LinkAll(const ScanPoints&, unsigned char* link), which
@@ -201,37 +201,29 @@ class SuccessiveSegmenter {
     }
     const std::optional<PointRange> closed = Close(j - 1);
     ClosePending();  // the run after it ended before its seed: nothing to resolve
-    if constexpr (kResolves) {
-      if (closed && rule_.ended_by_test()) {
-        pending_ = closed;
-        pending_moments_ = rule_.RunMoments();
-      } else {
-        Emit(closed);
-      }
-    } else {
-      Emit(closed);
-    }
+    if (!Hold(closed)) Emit(closed);
     open_ = true;
     first_ = j;
     rule_.Start(pts, j);
   }
+  // A run the rule's test ended is held for the boundary step (kResolvesBoundary); true if held.
+  bool Hold(const std::optional<PointRange>& closed) {
+    if constexpr (kResolves) {
+      if (closed && rule_.ended_by_test()) {
+        pending_ = closed;
+        pending_moments_ = rule_.RunMoments();
+        return true;
+      }
+    }
+    return false;
+  }
   // Once the run after a held one has its seed (point j its last), their boundary is resolved
   // as the batch API resolves it, and the held one is complete.
-  void ResolvePending(const ScanPoints& pts, int j) {
+  void ResolvePending([[maybe_unused]] const ScanPoints& pts, [[maybe_unused]] int j) {
     if constexpr (kResolves) {
       if (!pending_ || rule_.run_points() < rule_.seed_points()) return;
-      const int k = rule_.Resolve(pts, *pending_, pending_moments_, first_);
-      if (k < first_) {
-        pending_->last = k - 1;
-        // Its moments without the points that move (in the batch API's order, so the same bits).
-        for (int i = first_ - 1; i >= k; --i) pending_moments_.Remove(pts.xy[static_cast<std::size_t>(i)]);
-        first_ = k;
-        rule_.Restart(pts, k, j);
-      }
+      first_ = rule_.Resolve(pts, *pending_, pending_moments_, first_, j);
       ClosePending();
-    } else {
-      (void)pts;
-      (void)j;
     }
   }
   void ClosePending() {
