@@ -202,6 +202,59 @@ TEST(IncrementalMapperStep, AnUncertainPredictionIsSearchedAndTheSearchSeedsTheM
   EXPECT_TRUE(!blind[4].match.usable() || error_m(blind[4], 4) > 0.1) << Describe(blind[4]);
 }
 
+TEST(IncrementalMapperStep, AnOdometryThatLostATurnIsFoundByTheWidestHeadingSearch) {
+  // Odometry in the room with boxes, 1 m per scan, 1 s apart (a keyframe log); scan 4 turns by
+  // 0.6 rad, but the odometry's turn says 0.1 rad (wheel slip), and its later increments are
+  // exact again. The prediction of scan 4 is 0.5 rad off: 7 sigma of its motion model (0.01 +
+  // 0.1 x 0.1 + 0.05 x 1 rad) and outside the search's 3 sigma window, and constant velocity
+  // (no turn) is 0.6 rad off. Every match is unusable or weak; the largest heading window
+  // (0.8 rad) finds the turn.
+  const auto truth = [](int k) {
+    Pose2 T(2.0, 4.0, 0.0);
+    for (int i = 1; i <= k; ++i) T = T * Pose2(1.0, 0.0, i == 4 ? 0.6 : 0.0);
+    return T;
+  };
+  const auto odometry = [&truth](int k) {
+    if (k < 4) return truth(k);
+    return truth(3) * Pose2(1.0, 0.0, 0.1) * truth(4).Between(truth(k));
+  };
+  const auto run = [&](const MapperParams& params) {
+    static const sim::World world = sim::RoomWithBoxesWorld();
+    static const sim::Simulator simulator(sim::HokuyoUtm30lx());
+    IncrementalMapper mapper(params);
+    std::vector<StepResult> steps;
+    for (int k = 0; k < 7; ++k) {
+      Scan scan = simulator.Simulate(world, truth(k), 500 + static_cast<std::uint64_t>(k)).scan;
+      scan.T_odom_robot = odometry(k);
+      scan.stamp_s = k;
+      steps.push_back(mapper.Process(scan));
+    }
+    return steps;
+  };
+  const auto error_m = [&truth](const StepResult& s, int k) {
+    return truth(k).Between(s.T_map_robot).translation().norm();
+  };
+  const std::vector<StepResult> steps = run(MapperParams{});
+  for (int k = 1; k < 7; ++k) {
+    const StepResult& s = steps[static_cast<std::size_t>(k)];
+    EXPECT_EQ(s.search.widened, k == 4) << "scan " << k << ": " << Describe(s);
+    EXPECT_TRUE(s.match.usable()) << "scan " << k << ": " << Describe(s);
+    EXPECT_LT(error_m(s, k), 0.05) << "scan " << k << ": " << Describe(s);
+  }
+  const StepResult& slip = steps[4];
+  EXPECT_TRUE(slip.search.widened_kept) << Describe(slip);
+  EXPECT_EQ(slip.prediction, Prediction::kOdometry) << Describe(slip);
+  EXPECT_GE(slip.match.inlier_fraction(), MapperParams{}.retry_below_fraction) << Describe(slip);
+  EXPECT_NEAR(slip.search.window.angular_rad, MapperParams{}.search.max_window_rad, 1e-12);
+
+  // Without the widening the turn is lost: scan 4's match fails or lands far from the truth.
+  MapperParams narrow;
+  narrow.widen_heading = false;
+  const std::vector<StepResult> lost = run(narrow);
+  EXPECT_FALSE(lost[4].search.widened);
+  EXPECT_TRUE(!lost[4].match.usable() || error_m(lost[4], 4) > 0.1) << Describe(lost[4]);
+}
+
 TEST(IncrementalMapperStep, UnusableMatchKeepsThePredictionAndInsertsNothing) {
   IncrementalMapper mapper;
   const StepResult first = mapper.Process(ScanAt(0));

@@ -28,6 +28,8 @@ struct ReplayStats {
   std::vector<double> search_ms; ///< correlative search, per scan that searched
   long search_kept = 0;          ///< scans whose kept match the search seeded
   long search_exhausted = 0;     ///< searches stopped at their work bound
+  long widened = 0;              ///< scans searched over the largest heading window too
+  long widened_kept = 0;         ///< of them, scans whose kept match that search seeded
 
   void Add(const navmap::StepResult& s) {
     ++scans;
@@ -39,6 +41,8 @@ struct ReplayStats {
       search_ms.push_back(s.t_search_ms);
       search_kept += s.search.kept ? 1 : 0;
       search_exhausted += s.search.stats.exhausted ? 1 : 0;
+      widened += s.search.widened ? 1 : 0;
+      widened_kept += s.search.widened_kept ? 1 : 0;
     }
   }
 
@@ -66,6 +70,10 @@ inline void PrintSearch(FILE* f, const ReplayStats& s) {
                ReplayStats::Percentile(s.search_ms, 1.0));
   if (s.search_exhausted > 0) std::fprintf(f, "; %ld stopped at the work bound", s.search_exhausted);
   std::fprintf(f, "\n");
+  if (s.widened > 0) {
+    std::fprintf(f, "  widened to the largest heading window (every match unusable or weak): %ld scans, "
+                 "its match kept on %ld\n", s.widened, s.widened_kept);
+  }
 }
 
 inline void PrintSummary(FILE* f, const std::string& log, const ReplayStats& s,

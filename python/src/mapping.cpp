@@ -57,6 +57,12 @@ void BindResults(py::module_& m) {
                              "the prediction was uncertain and the correlative search ran")
       .def_property_readonly("search_kept", [](const StepResult& s) { return s.search.kept; },
                              "the match the search seeded was kept")
+      .def_property_readonly("search_widened", [](const StepResult& s) { return s.search.widened; },
+                             "every match was unusable or weak: the largest heading window was "
+                             "searched too")
+      .def_property_readonly("search_widened_kept",
+                             [](const StepResult& s) { return s.search.widened_kept; },
+                             "the match that widest search seeded was kept")
       .def_property_readonly("search_score", [](const StepResult& s) { return s.search.score; },
                              "the search's best score (0-1)")
       .def_readonly("t_search_ms", &StepResult::t_search_ms, "of t_match_ms, the search [ms]")

@@ -75,6 +75,8 @@ def test_step_results(mapped):
     assert step.segments > 0 and step.t_match_ms >= 0.0
     assert 0.0 <= step.t_search_ms <= step.t_match_ms + 1e-9
     assert isinstance(step.searched, bool) and 0.0 <= step.search_score <= 1.0
+    assert isinstance(step.search_widened, bool) and isinstance(step.search_widened_kept, bool)
+    assert step.search_widened or not step.search_widened_kept
     assert len(mapper.map) > 20
 
 

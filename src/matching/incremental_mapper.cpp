@@ -196,34 +196,64 @@ bool IncrementalMapper::Uncertain(const Scan& scan, const Predicted& pred,
 
 // The correlative search around the predicted sensor pose, over the map's points within reach
 // of the scan; its best pose seeds a second match, kept when it is usable and has more inliers
-// than the match from the prediction (or that one is unusable).
-void IncrementalMapper::SearchAndMatch(const Scan& scan, const Predicted& pred,
-                                       StepResult& step) const {
+// than the match from the prediction (or that one is unusable). `window` is searched, and the
+// seeded match is judged against `prior`.
+bool IncrementalMapper::SearchAndMatch(const Scan& scan, const PosePrior& prior,
+                                       const SearchWindow& window, StepResult& step) const {
   const CorrelativeSearchParams& p = params_.search;
-  const PosePrior prior = SensorPrior(scan, pred);
   StepSearch& search = step.search;
   search.searched = true;
-  search.window = WindowOf(prior.covariance, p);
+  search.window = window;
   std::vector<ScoredPose> best;
   {
     const ScopedTimer timer(step.t_search_ms);
     const std::vector<Eigen::Vector2d> points = SearchPoints(ValidPoints(scan), p);
-    const Eigen::AlignedBox2d region = SearchRegion(points, prior.T_map_sensor, search.window);
+    const Eigen::AlignedBox2d region = SearchRegion(points, prior.T_map_sensor, window);
     std::vector<Eigen::Vector2d> map_points;
     if (!region.isEmpty()) {
       map_.PointsNear(region.center(), 0.5 * region.diagonal().norm() + 3.0 * p.sigma_m, map_points);
     }
     const LikelihoodRaster raster(map_points, region, p.resolution_m, p.sigma_m,
-                                  p.max_cells_per_side, SearchLevels(search.window, p.resolution_m));
-    best = SearchPoses(raster, points, prior.T_map_sensor, search.window, p, 1, &search.stats);
+                                  p.max_cells_per_side, SearchLevels(window, p.resolution_m));
+    best = SearchPoses(raster, points, prior.T_map_sensor, window, p, 1, &search.stats);
   }
-  if (best.empty()) return;
+  if (best.empty()) return false;
   search.score = best.front().score;
   MatchResult seeded = correlator_.MatchFrom(map_, scan, segmentation_.segments, prior,
                                              best.front().T_map_sensor, params_.use_prior);
-  if (!seeded.usable() || (step.match.usable() && seeded.inliers <= step.match.inliers)) return;
+  if (!seeded.usable() || (step.match.usable() && seeded.inliers <= step.match.inliers)) {
+    return false;
+  }
   step.match = std::move(seeded);
   search.kept = true;
+  return true;
+}
+
+// The widest turn: the prediction's window in x and y, the largest in heading, with a
+// prediction as uncertain in heading as that window (window_sigmas of it), for a step whose every
+// other match is unusable or weak: a heading error beyond the motion model (a slip in a turn).
+// Its match is kept only when it is not weak itself and has more inliers.
+bool IncrementalMapper::WidenedSearch(const Scan& scan, const Predicted& pred,
+                                      StepResult& step) const {
+  const CorrelativeSearchParams& p = params_.search;
+  Predicted wide = pred;
+  const double s_theta = p.max_window_rad / p.window_sigmas;
+  wide.covariance(2, 2) = std::max(wide.covariance(2, 2), s_theta * s_theta);
+  const PosePrior prior = SensorPrior(scan, wide);
+  SearchWindow widest = WindowOf(SensorPrior(scan, pred).covariance, p);
+  widest.angular_rad = p.max_window_rad;
+  const MatchResult before = step.match;
+  const bool kept_before = step.search.kept;
+  step.search.widened = true;
+  if (SearchAndMatch(scan, prior, widest, step)) {
+    if (!(step.match.inlier_fraction() < params_.retry_below_fraction)) {
+      step.search.widened_kept = true;
+      return true;
+    }
+    step.match = before;
+  }
+  step.search.kept = kept_before;
+  return false;
 }
 
 StepResult IncrementalMapper::Process(const Scan& scan) {
@@ -302,19 +332,30 @@ IncrementalMapper::Predicted IncrementalMapper::Match(const Scan& scan, const Pr
                                                       StepResult& step) const {
   step.match = MatchFrom(scan, predicted);
   if (params_.search.enabled && Uncertain(scan, predicted, step.match)) {
-    SearchAndMatch(scan, predicted, step);
+    const PosePrior prior = SensorPrior(scan, predicted);
+    SearchAndMatch(scan, prior, WindowOf(prior.covariance, params_.search), step);
   }
-  if (!FromOdometry(predicted.kind) ||
-      !(step.match.inlier_fraction() < params_.retry_below_fraction)) {
-    return predicted;
+  const auto weak = [&](const MatchResult& m) {
+    return !m.usable() || m.inlier_fraction() < params_.retry_below_fraction;
+  };
+  Predicted from = predicted;
+  if (FromOdometry(predicted.kind) && step.match.inlier_fraction() < params_.retry_below_fraction) {
+    step.retried = true;
+    const Predicted cv = ConstantVelocity(scan);
+    MatchResult alternative = MatchFrom(scan, cv);
+    if (alternative.usable() && alternative.inliers > step.match.inliers) {
+      step.match = std::move(alternative);
+      step.prediction = cv.kind;
+      from = cv;
+    }
   }
-  step.retried = true;
-  const Predicted cv = ConstantVelocity(scan);
-  MatchResult alternative = MatchFrom(scan, cv);
-  if (!(alternative.usable() && alternative.inliers > step.match.inliers)) return predicted;
-  step.match = std::move(alternative);
-  step.prediction = cv.kind;
-  return cv;
+  if (params_.search.enabled && params_.widen_heading && weak(step.match)) {
+    if (WidenedSearch(scan, predicted, step)) {
+      step.prediction = predicted.kind;
+      from = predicted;
+    }
+  }
+  return from;
 }
 
 // Accept: the matched pose when the match is usable, else the prediction (the scan is then not

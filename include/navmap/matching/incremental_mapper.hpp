@@ -16,7 +16,11 @@
 /// was unusable, a match from the prediction that is unusable or weak, or a prediction whose
 /// window_sigmas displacement at the scan's RMS range exceeds the correlator's first gate: a
 /// large step), a correlative search (correlative_search.hpp) over a window of window_sigmas
-/// of the prediction seeds a second Ceres match; the one with more inliers is kept.
+/// of the prediction seeds a second Ceres match; the one with more inliers is kept. A weak
+/// match from the odometry is tried again from constant velocity. When every match is still
+/// unusable or weak, the search runs once more over the largest heading window
+/// (MapperParams::widen_heading: an odometry that lost a turn), and its match is kept when it
+/// is not weak and has more inliers.
 
 #include <optional>
 #include <string>
@@ -42,6 +46,12 @@ struct MapperParams {
   /// points is tried again from the constant-velocity prediction (odometry spikes), and the
   /// better of the two is kept, [0, 1]; 0 never retries.
   double retry_below_fraction = 0.5;
+  /// A step whose every match (from the prediction, the search, constant velocity) is unusable
+  /// or weak (below retry_below_fraction) is searched again over the largest heading window
+  /// (search.max_window_rad) with a prediction that uncertain in heading: an odometry that
+  /// lost a turn (wheel slip) beyond its motion model. Its match is kept when it is not weak
+  /// and has more inliers.
+  bool widen_heading = true;
 
   [[nodiscard]] std::vector<Violation> Validate() const;
 };
@@ -63,7 +73,10 @@ struct params::Table<MapperParams> {
                    "odometry as a prior factor, not only the initial guess"),
       params::Number("retry_below_fraction", &M::retry_below_fraction, "1",
                      params::Range<M>::Ge(0).Le(1),
-                     "a weaker odometry match is tried again from constant velocity"));
+                     "a weaker odometry match is tried again from constant velocity"),
+      params::Flag("widen_heading", &M::widen_heading,
+                   "a step with every match unusable or weak is searched over the largest "
+                   "heading window"));
 };
 
 /// Where the prediction came from.
@@ -78,6 +91,9 @@ const char* ToString(Prediction p);
 struct StepSearch {
   bool searched = false;  ///< the prediction was uncertain and the search ran
   bool kept = false;      ///< the match it seeded was kept (more inliers, or the only usable one)
+  /// Every match so far was unusable or weak: the largest window in heading was searched too.
+  bool widened = false;
+  bool widened_kept = false;  ///< the match that search seeded was kept
   double score = 0.0;     ///< the best pose's score (0-1; 0 when none reached min_score)
   SearchWindow window;    ///< the window searched around the predicted sensor pose
   SearchStats stats;
@@ -146,7 +162,9 @@ class IncrementalMapper {
   MatchResult MatchFrom(const Scan& scan, const Predicted& pred) const;
   PosePrior SensorPrior(const Scan& scan, const Predicted& pred) const;
   bool Uncertain(const Scan& scan, const Predicted& pred, const MatchResult& match) const;
-  void SearchAndMatch(const Scan& scan, const Predicted& pred, StepResult& step) const;
+  bool SearchAndMatch(const Scan& scan, const PosePrior& prior, const SearchWindow& window,
+                      StepResult& step) const;
+  bool WidenedSearch(const Scan& scan, const Predicted& pred, StepResult& step) const;
 
   MapperParams params_;
   Segmenter segmenter_;
