@@ -115,6 +115,37 @@ TEST(IncrementalMapperStep, OdometryJumpIsPredictedByConstantVelocity) {
   EXPECT_STREQ(ToString(Prediction::kOdometryJump), "odometry-jump");
 }
 
+TEST(IncrementalMapperStep, ACornerOfAKeyframeLogWithoutStampsIsNoJump) {
+  // Stamps all zero, exact odometry: ten straight steps of 0.3 m, then a 0.7 rad (40 degree)
+  // turn at a corner. Without a time the step is judged against the log's recent steps; the
+  // turn is far beyond every recent one, but a turn alone is no jump: the odometry predicts it.
+  // A step 3 m longer than any recent one is a jump.
+  const auto truth = [](int k) {
+    Pose2 T(2.0, 2.0, 0.0);
+    for (int i = 1; i <= k; ++i) T = T * Pose2(0.3, 0.0, i == 11 ? 0.7 : 0.0);
+    return T;
+  };
+  static const sim::World world = sim::RoomWithBoxesWorld();
+  static const sim::Simulator simulator(sim::HokuyoUtm30lx());
+  const auto scan_at = [&](int k, const Pose2& odometry) {
+    Scan scan = simulator.Simulate(world, truth(k), 700 + static_cast<std::uint64_t>(k)).scan;
+    scan.T_odom_robot = odometry;
+    scan.stamp_s = 0.0;
+    return scan;
+  };
+  IncrementalMapper mapper;
+  for (int k = 0; k < 14; ++k) {
+    const StepResult s = mapper.Process(scan_at(k, truth(k)));
+    if (k == 0) continue;
+    EXPECT_EQ(s.prediction, Prediction::kOdometryStep) << "scan " << k << ": " << Describe(s);
+    EXPECT_TRUE(s.match.usable()) << "scan " << k << ": " << Describe(s);
+    EXPECT_LT(truth(k).Between(s.T_map_robot).translation().norm(), 0.05)
+        << "scan " << k << ": " << Describe(s);
+  }
+  const StepResult jump = mapper.Process(scan_at(14, truth(13) * Pose2(3.3, 0.0, 0.0)));
+  EXPECT_EQ(jump.prediction, Prediction::kOdometryJump) << Describe(jump);
+}
+
 TEST(IncrementalMapperStep, WeakOdometryMatchIsRetriedFromConstantVelocity) {
   // Scans 1 s apart; scan 3's odometry is 1.5 m and 0.2 rad off for that scan only: below the
   // jump bounds (0.5 m + 2 m/s * 1 s, 0.3 rad + 2 rad/s * 1 s) it is a prediction, but one that

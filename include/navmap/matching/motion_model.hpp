@@ -29,8 +29,8 @@ struct MotionModelParams {
   double max_jump_rad = 0.3;            ///< plus this much heading at any rate [rad], > 0
   double constant_velocity_scale = 4.0; ///< sigma inflation without odometry [1], >= 1
   /// Without a usable time step (stamps zero, repeated or going back), a step is a jump when
-  /// it exceeds max_jump_m / max_jump_rad plus this many times the 90th percentile of the
-  /// log's recent steps [1], > 0.
+  /// it is longer than max_jump_m plus this many times the 90th percentile of the log's recent
+  /// steps' lengths [1], > 0 (its turn alone is never a jump: RecentSteps).
   double step_jump_factor = 3.0;
 
   [[nodiscard]] std::vector<Violation> Validate() const;
@@ -95,18 +95,19 @@ class RecentSteps {
 
   void Add(const Pose2& u) {
     distance_m_[next_] = u.translation().norm();
-    turn_rad_[next_] = std::abs(u.theta());
     next_ = (next_ + 1) % kWindow;
     size_ = std::min(size_ + 1, kWindow);
   }
   [[nodiscard]] std::size_t size() const { return size_; }
 
-  /// A step beyond max_jump plus step_jump_factor times the 90th percentile of the recent
-  /// steps, in distance or in turn. False until kMinSteps steps were seen.
+  /// A step longer than max_jump_m plus step_jump_factor times the 90th percentile of the
+  /// recent steps' lengths. False until kMinSteps steps were seen. The turn alone never makes a
+  /// jump here: without a time, a keyframe log's turn at a corner (30-40 degrees between scans
+  /// that mostly go straight) cannot be told from a glitch by its size; a turn the odometry got
+  /// wrong is left to the match and its searches.
   [[nodiscard]] bool IsJump(const Pose2& u, const MotionModelParams& m) const {
     if (size_ < kMinSteps) return false;
-    return u.translation().norm() > m.max_jump_m + m.step_jump_factor * Quantile90(distance_m_) ||
-           std::abs(u.theta()) > m.max_jump_rad + m.step_jump_factor * Quantile90(turn_rad_);
+    return u.translation().norm() > m.max_jump_m + m.step_jump_factor * Quantile90(distance_m_);
   }
 
  private:
@@ -117,7 +118,7 @@ class RecentSteps {
     return v[static_cast<std::size_t>(k)];
   }
 
-  std::array<double, kWindow> distance_m_{}, turn_rad_{};
+  std::array<double, kWindow> distance_m_{};
   std::size_t next_ = 0, size_ = 0;
 };
 
