@@ -236,6 +236,8 @@ bool IncrementalMapper::SearchAndMatch(const Scan& scan, const PosePrior& prior,
 bool IncrementalMapper::WidenedSearch(const Scan& scan, const Predicted& pred,
                                       StepResult& step) const {
   const CorrelativeSearchParams& p = params_.search;
+  // The prediction's own window was the widest in heading already: nothing new to search.
+  if (step.search.searched && !(step.search.window.angular_rad < p.max_window_rad)) return false;
   Predicted wide = pred;
   const double s_theta = p.max_window_rad / p.window_sigmas;
   wide.covariance(2, 2) = std::max(wide.covariance(2, 2), s_theta * s_theta);
