@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <random>
 #include <string>
 #include <utility>
 #include <vector>
@@ -276,7 +277,9 @@ TEST(IncrementalMapperStep, AnOdometryThatLostATurnIsFoundByTheWidestHeadingSear
   EXPECT_TRUE(slip.search.widened_kept) << Describe(slip);
   EXPECT_EQ(slip.prediction, Prediction::kOdometry) << Describe(slip);
   EXPECT_GE(slip.match.inlier_fraction(), MapperParams{}.retry_below_fraction) << Describe(slip);
-  EXPECT_NEAR(slip.search.window.angular_rad, MapperParams{}.search.max_window_rad, 1e-12);
+  EXPECT_GT(slip.search.widened_score, MapperParams{}.search.min_score) << Describe(slip);
+  // The first search's window (3 sigma of the odometry's heading) is the one reported.
+  EXPECT_LT(slip.search.window.angular_rad, MapperParams{}.search.max_window_rad);
 
   // Without the widening the turn is lost: scan 4's match fails or lands far from the truth.
   MapperParams narrow;
@@ -284,6 +287,44 @@ TEST(IncrementalMapperStep, AnOdometryThatLostATurnIsFoundByTheWidestHeadingSear
   const std::vector<StepResult> lost = run(narrow);
   EXPECT_FALSE(lost[4].search.widened);
   EXPECT_TRUE(!lost[4].match.usable() || error_m(lost[4], 4) > 0.1) << Describe(lost[4]);
+}
+
+TEST(IncrementalMapperStep, AWidenedSearchThatKeepsNothingLeavesTheStepAsWithoutIt) {
+  // Scan 3's ranges are replaced by a seeded scatter that fits no wall: every match is weak, and
+  // the largest heading window is searched too without finding a match worth keeping. The step
+  // is then the one the mapper gives without the widening (same match, pose and insertion); its
+  // search fields describe the first search, and the widened ones the widened search.
+  const auto run = [](const MapperParams& params) {
+    IncrementalMapper mapper(params);
+    for (int k = 0; k < 3; ++k) mapper.Process(ScanAt(k));
+    Scan scatter = ScanAt(3);
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> range_m(0.5, 10.0);
+    for (double& r : scatter.ranges_m) r = range_m(rng);
+    return mapper.Process(scatter);
+  };
+  const StepResult s = run(MapperParams{});
+  MapperParams off;
+  off.widen_heading = false;
+  const StepResult without = run(off);
+  EXPECT_TRUE(s.search.widened) << Describe(s);
+  EXPECT_FALSE(s.search.widened_kept) << Describe(s);
+  EXPECT_FALSE(without.search.widened);
+  EXPECT_LT(s.match.inlier_fraction(), MapperParams{}.retry_below_fraction) << Describe(s);
+  EXPECT_TRUE(SamePose(s.T_map_robot, without.T_map_robot))
+      << Describe(s) << " / " << Describe(without);
+  EXPECT_EQ(s.match.status, without.match.status);
+  EXPECT_EQ(s.match.inliers, without.match.inliers);
+  EXPECT_EQ(s.inserted, without.inserted);
+  EXPECT_EQ(s.prediction, without.prediction);
+  EXPECT_EQ(s.search.searched, without.search.searched);
+  EXPECT_EQ(s.search.kept, without.search.kept);
+  EXPECT_EQ(s.search.window.angular_rad, without.search.window.angular_rad);
+  EXPECT_EQ(s.search.score, without.search.score);
+  EXPECT_GE(s.search.widened_score, 0.0);
+  EXPECT_LE(s.search.widened_score, 1.0);
+  EXPECT_GT(s.t_search_ms, 0.0);
+  EXPECT_LE(s.t_search_ms, s.t_match_ms);
 }
 
 TEST(IncrementalMapperStep, UnusableMatchKeepsThePredictionAndInsertsNothing) {

@@ -34,25 +34,24 @@ void OpenOutputs(const Options& opt, Outputs& out) {
     out.report.open(opt.report);
     if (!out.report) throw navmap::Error("cannot write " + opt.report);
     out.report << "index,stamp,prediction,status,inserted,segments,matches,inliers,iterations,"
-                  "t_segment_ms,t_match_ms,t_map_ms,map_segments,scan_points,search,t_search_ms\n";
+                  "t_segment_ms,t_match_ms,t_map_ms,map_segments,scan_points,search,widened,"
+                  "t_search_ms\n";
   }
 }
 
 void WriteReportLine(std::ofstream& out, long index, const navmap::Scan& scan,
                      const navmap::StepResult& s, std::size_t map_segments) {
   const navmap::StepSearch& q = s.search;
-  const char* search = !q.searched       ? "none"
-                       : q.widened_kept ? "widened-kept"
-                       : q.widened      ? "widened"
-                       : q.kept         ? "kept"
-                                        : "searched";
+  const char* search = !q.searched ? "none" : q.kept ? "kept" : "searched";
+  const char* widened = !q.widened ? "none" : q.widened_kept ? "kept" : "tried";
   char buf[400];
-  std::snprintf(buf, sizeof buf, "%ld,%.6f,%s,%s,%d,%d,%d,%d,%d,%.4f,%.4f,%.4f,%zu,%d,%s,%.4f\n", index,
+  std::snprintf(buf, sizeof buf,
+                "%ld,%.6f,%s,%s,%d,%d,%d,%d,%d,%.4f,%.4f,%.4f,%zu,%d,%s,%s,%.4f\n", index,
                 scan.stamp_s, navmap::ToString(s.prediction),
                 s.prediction == navmap::Prediction::kFirstScan ? "first" : navmap::ToString(s.match.status),
                 s.inserted ? 1 : 0, s.segments, s.match.matches, s.match.inliers, s.match.iterations,
                 s.t_segment_ms, s.t_match_ms, s.t_map_ms, map_segments, s.match.scan_points, search,
-                s.t_search_ms);
+                widened, s.t_search_ms);
   out << buf;
 }
 

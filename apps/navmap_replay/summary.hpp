@@ -25,7 +25,8 @@ struct ReplayStats {
   std::map<std::string, long> predictions;  ///< where the prediction came from
   long inserted = 0;
   std::vector<double> total_ms;  ///< segmentation + correlation + map update, per scan
-  std::vector<double> search_ms; ///< correlative search, per scan that searched
+  std::vector<double> search_ms; ///< correlative searches, per scan that searched
+  long searched = 0;             ///< scans whose prediction was uncertain (searched)
   long search_kept = 0;          ///< scans whose kept match the search seeded
   long search_exhausted = 0;     ///< searches stopped at their work bound
   long widened = 0;              ///< scans searched over the largest heading window too
@@ -37,13 +38,14 @@ struct ReplayStats {
     if (s.prediction != navmap::Prediction::kFirstScan) ++statuses[navmap::ToString(s.match.status)];
     inserted += s.inserted ? 1 : 0;
     total_ms.push_back(s.t_segment_ms + s.t_match_ms + s.t_map_ms);
+    if (s.search.searched || s.search.widened) search_ms.push_back(s.t_search_ms);
     if (s.search.searched) {
-      search_ms.push_back(s.t_search_ms);
+      ++searched;
       search_kept += s.search.kept ? 1 : 0;
       search_exhausted += s.search.stats.exhausted ? 1 : 0;
-      widened += s.search.widened ? 1 : 0;
-      widened_kept += s.search.widened_kept ? 1 : 0;
     }
+    widened += s.search.widened ? 1 : 0;
+    widened_kept += s.search.widened_kept ? 1 : 0;
   }
 
   [[nodiscard]] double Percentile(double q) const { return Percentile(total_ms, q); }
@@ -56,23 +58,24 @@ struct ReplayStats {
   }
 };
 
-/// How often the correlative search ran, what it gave and what it cost.
+/// How often the correlative searches ran, what they gave and what they cost.
 inline void PrintSearch(FILE* f, const ReplayStats& s) {
-  const auto searched = static_cast<long>(s.search_ms.size());
-  std::fprintf(f, "correlative search (uncertain predictions): %ld of %ld scans (%.1f %%)", searched,
-               s.scans, s.scans > 0 ? 100.0 * static_cast<double>(searched) / static_cast<double>(s.scans) : 0.0);
-  if (searched == 0) {
-    std::fprintf(f, "\n");
-    return;
-  }
-  std::fprintf(f, ", its match kept on %ld; time median %.3f ms, p95 %.3f ms, max %.3f ms", s.search_kept,
-               ReplayStats::Percentile(s.search_ms, 0.5), ReplayStats::Percentile(s.search_ms, 0.95),
-               ReplayStats::Percentile(s.search_ms, 1.0));
+  const double share =
+      s.scans > 0 ? 100.0 * static_cast<double>(s.searched) / static_cast<double>(s.scans) : 0.0;
+  std::fprintf(f, "correlative search (uncertain predictions): %ld of %ld scans (%.1f %%)",
+               s.searched, s.scans, share);
+  if (s.searched > 0) std::fprintf(f, ", its match kept on %ld", s.search_kept);
   if (s.search_exhausted > 0) std::fprintf(f, "; %ld stopped at the work bound", s.search_exhausted);
   std::fprintf(f, "\n");
   if (s.widened > 0) {
-    std::fprintf(f, "  widened to the largest heading window (every match unusable or weak): %ld scans, "
-                 "its match kept on %ld\n", s.widened, s.widened_kept);
+    std::fprintf(f, "  widened to the largest heading window (every match unusable or weak): "
+                 "%ld scans, its match kept on %ld\n", s.widened, s.widened_kept);
+  }
+  if (!s.search_ms.empty()) {
+    std::fprintf(f, "  search time per scan searched: median %.3f ms, p95 %.3f ms, max %.3f ms\n",
+                 ReplayStats::Percentile(s.search_ms, 0.5),
+                 ReplayStats::Percentile(s.search_ms, 0.95),
+                 ReplayStats::Percentile(s.search_ms, 1.0));
   }
 }
 

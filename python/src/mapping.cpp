@@ -62,7 +62,7 @@ void BindResults(py::module_& m) {
                              "searched too")
       .def_property_readonly("search_widened_kept",
                              [](const StepResult& s) { return s.search.widened_kept; },
-                             "the match that widest search seeded was kept")
+                             "the match the widened search seeded was kept")
       .def_property_readonly("search_score", [](const StepResult& s) { return s.search.score; },
                              "the search's best score (0-1)")
       .def_readonly("t_search_ms", &StepResult::t_search_ms, "of t_match_ms, the search [ms]")

@@ -194,14 +194,13 @@ bool IncrementalMapper::Uncertain(const Scan& scan, const Predicted& pred,
   return !(params_.search.window_sigmas * displacement_sigma_m <= params_.correlator.initial_gate_m);
 }
 
-// The correlative search around the predicted sensor pose, over the map's points within reach
-// of the scan; its best pose seeds a second match, kept when it is usable and has more inliers
-// than the match from the prediction (or that one is unusable). `window` is searched, and the
-// seeded match is judged against `prior`.
+// The correlative search over `window` around `prior`'s mean, over the map's points within reach
+// of the scan; its best pose seeds a match judged against `prior`, kept when it is usable and
+// has more inliers than step.match (or that one is unusable). What it did goes into `search`.
 bool IncrementalMapper::SearchAndMatch(const Scan& scan, const PosePrior& prior,
-                                       const SearchWindow& window, StepResult& step) const {
+                                       const SearchWindow& window, StepSearch& search,
+                                       StepResult& step) const {
   const CorrelativeSearchParams& p = params_.search;
-  StepSearch& search = step.search;
   search.searched = true;
   search.window = window;
   std::vector<ScoredPose> best;
@@ -211,7 +210,8 @@ bool IncrementalMapper::SearchAndMatch(const Scan& scan, const PosePrior& prior,
     const Eigen::AlignedBox2d region = SearchRegion(points, prior.T_map_sensor, window);
     std::vector<Eigen::Vector2d> map_points;
     if (!region.isEmpty()) {
-      map_.PointsNear(region.center(), 0.5 * region.diagonal().norm() + 3.0 * p.sigma_m, map_points);
+      map_.PointsNear(region.center(), 0.5 * region.diagonal().norm() + 3.0 * p.sigma_m,
+                      map_points);
     }
     const LikelihoodRaster raster(map_points, region, p.resolution_m, p.sigma_m,
                                   p.max_cells_per_side, SearchLevels(window, p.resolution_m));
@@ -229,33 +229,38 @@ bool IncrementalMapper::SearchAndMatch(const Scan& scan, const PosePrior& prior,
   return true;
 }
 
-// The widest turn: the prediction's window in x and y, the largest in heading, with a
-// prediction as uncertain in heading as that window (window_sigmas of it), for a step whose every
-// other match is unusable or weak: a heading error beyond the motion model (a slip in a turn).
-// Its match is kept only when it is not weak itself and has more inliers.
+// The widest turn, for a step whose every match so far is unusable or weak: a heading error
+// beyond the motion model (a slip in a turn). The prediction's window in x and y, the largest in
+// heading, and a prediction as uncertain in heading as that window (window_sigmas of it). Its
+// match is kept only when it is not weak itself and has more inliers: a usable but weak one is
+// dropped even after an unusable match, so that a turn found on little evidence does not go
+// into the map. step.search keeps describing the search of the uncertain prediction (if any);
+// only its widened fields describe this one.
 bool IncrementalMapper::WidenedSearch(const Scan& scan, const Predicted& pred,
                                       StepResult& step) const {
   const CorrelativeSearchParams& p = params_.search;
+  const PosePrior narrow = SensorPrior(scan, pred);
+  SearchWindow widest = step.search.searched ? step.search.window : WindowOf(narrow.covariance, p);
   // The prediction's own window was the widest in heading already: nothing new to search.
-  if (step.search.searched && !(step.search.window.angular_rad < p.max_window_rad)) return false;
+  if (!(widest.angular_rad < p.max_window_rad)) return false;
+  widest.angular_rad = p.max_window_rad;
   Predicted wide = pred;
   const double s_theta = p.max_window_rad / p.window_sigmas;
   wide.covariance(2, 2) = std::max(wide.covariance(2, 2), s_theta * s_theta);
-  const PosePrior prior = SensorPrior(scan, wide);
-  SearchWindow widest = WindowOf(SensorPrior(scan, pred).covariance, p);
-  widest.angular_rad = p.max_window_rad;
   const MatchResult before = step.match;
-  const bool kept_before = step.search.kept;
+  StepSearch search;
+  const bool seeded = SearchAndMatch(scan, SensorPrior(scan, wide), widest, search, step);
+  const bool kept = seeded && !Weak(step.match);
+  if (seeded && !kept) step.match = before;
   step.search.widened = true;
-  if (SearchAndMatch(scan, prior, widest, step)) {
-    if (!(step.match.inlier_fraction() < params_.retry_below_fraction)) {
-      step.search.widened_kept = true;
-      return true;
-    }
-    step.match = before;
-  }
-  step.search.kept = kept_before;
-  return false;
+  step.search.widened_kept = kept;
+  step.search.widened_score = search.score;
+  return kept;
+}
+
+// Unusable, or fewer inliers than retry_below_fraction of the scan points.
+bool IncrementalMapper::Weak(const MatchResult& m) const {
+  return !m.usable() || m.inlier_fraction() < params_.retry_below_fraction;
 }
 
 StepResult IncrementalMapper::Process(const Scan& scan) {
@@ -326,20 +331,19 @@ IncrementalMapper::Predicted IncrementalMapper::PredictPose(const Scan& scan, St
   return predicted;
 }
 
-// Match, with its search and retry: an uncertain prediction is searched (SearchAndMatch); a
+// Match, with its searches and retry: an uncertain prediction is searched (SearchAndMatch); a
 // weak match from the odometry (an odometry spike puts the start outside the gates) is tried
-// again from constant velocity, and the alternative kept when it is usable and has more
-// inliers. Returns the prediction the kept match started from.
+// again from constant velocity, and the alternative kept when it is usable and has more inliers
+// (a usable one with fewer inliers than the weak match is not better); a step whose match is
+// still unusable or weak is searched over the largest heading window (WidenedSearch). Returns
+// the prediction the kept match started from.
 IncrementalMapper::Predicted IncrementalMapper::Match(const Scan& scan, const Predicted& predicted,
                                                       StepResult& step) const {
   step.match = MatchFrom(scan, predicted);
   if (params_.search.enabled && Uncertain(scan, predicted, step.match)) {
     const PosePrior prior = SensorPrior(scan, predicted);
-    SearchAndMatch(scan, prior, WindowOf(prior.covariance, params_.search), step);
+    SearchAndMatch(scan, prior, WindowOf(prior.covariance, params_.search), step.search, step);
   }
-  const auto weak = [&](const MatchResult& m) {
-    return !m.usable() || m.inlier_fraction() < params_.retry_below_fraction;
-  };
   Predicted from = predicted;
   if (FromOdometry(predicted.kind) && step.match.inlier_fraction() < params_.retry_below_fraction) {
     step.retried = true;
@@ -351,11 +355,10 @@ IncrementalMapper::Predicted IncrementalMapper::Match(const Scan& scan, const Pr
       from = cv;
     }
   }
-  if (params_.search.enabled && params_.widen_heading && weak(step.match)) {
-    if (WidenedSearch(scan, predicted, step)) {
-      step.prediction = predicted.kind;
-      from = predicted;
-    }
+  if (params_.search.enabled && params_.widen_heading && Weak(step.match) &&
+      WidenedSearch(scan, predicted, step)) {
+    step.prediction = predicted.kind;
+    from = predicted;
   }
   return from;
 }

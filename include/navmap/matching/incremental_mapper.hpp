@@ -10,7 +10,7 @@
 ///   then insert.
 /// StepResult times them: t_segment_ms (the scan's check and segmentation), t_match_ms
 /// (initialise or predict, match, accept), t_map_ms (insert); t_search_ms is the part of
-/// t_match_ms spent in the correlative search.
+/// t_match_ms spent in the correlative searches.
 ///
 /// When the prediction is uncertain (constant velocity, an odometry jump, a last match that
 /// was unusable, a match from the prediction that is unusable or weak, or a prediction whose
@@ -87,16 +87,18 @@ struct params::Table<MapperParams> {
 enum class Prediction { kFirstScan, kOdometry, kOdometryStep, kConstantVelocity, kOdometryJump };
 const char* ToString(Prediction p);
 
-/// The correlative search of one step.
+/// The correlative searches of one step. searched, kept, score, window and stats describe the
+/// search of an uncertain prediction; the widened fields, the search over the largest heading
+/// window that a step runs when its every match is unusable or weak (MapperParams::widen_heading).
 struct StepSearch {
   bool searched = false;  ///< the prediction was uncertain and the search ran
   bool kept = false;      ///< the match it seeded was kept (more inliers, or the only usable one)
-  /// Every match so far was unusable or weak: the largest window in heading was searched too.
-  bool widened = false;
-  bool widened_kept = false;  ///< the match that search seeded was kept
   double score = 0.0;     ///< the best pose's score (0-1; 0 when none reached min_score)
   SearchWindow window;    ///< the window searched around the predicted sensor pose
   SearchStats stats;
+  bool widened = false;        ///< the largest heading window was searched too
+  bool widened_kept = false;   ///< the match that search seeded was kept
+  double widened_score = 0.0;  ///< that search's best score (0 when none reached min_score)
 };
 
 struct StepResult {
@@ -105,15 +107,15 @@ struct StepResult {
   MatchResult match;            ///< status kEmptyMap for the first scan
   bool inserted = false;        ///< the scan's segments went into the map
   bool retried = false;         ///< a weak odometry match was tried again from constant velocity
-  StepSearch search;            ///< the correlative search, when the prediction was uncertain
+  StepSearch search;            ///< the correlative searches (of an uncertain prediction, widened)
   int segments = 0;             ///< segments of the scan
   /// Beams and poses of the scan beyond navmap/limits.hpp that were set aside (Scan::Sanitize):
   /// invalid beams, dropped odometry. The readers never return such scans; a caller may.
   long sanitized = 0;
   double t_segment_ms = 0.0;     ///< checking and segmenting the scan [ms] (0 for given segments)
-  double t_match_ms = 0.0;       ///< initialise, or predict, match (and retry) and accept [ms]
+  double t_match_ms = 0.0;       ///< initialise, or predict, match (searches, retry), accept [ms]
   double t_map_ms = 0.0;         ///< inserting into the map [ms]
-  double t_search_ms = 0.0;      ///< of t_match_ms, the correlative search [ms]
+  double t_search_ms = 0.0;      ///< of t_match_ms, the correlative searches [ms]
 };
 
 class IncrementalMapper {
@@ -163,8 +165,9 @@ class IncrementalMapper {
   PosePrior SensorPrior(const Scan& scan, const Predicted& pred) const;
   bool Uncertain(const Scan& scan, const Predicted& pred, const MatchResult& match) const;
   bool SearchAndMatch(const Scan& scan, const PosePrior& prior, const SearchWindow& window,
-                      StepResult& step) const;
+                      StepSearch& search, StepResult& step) const;
   bool WidenedSearch(const Scan& scan, const Predicted& pred, StepResult& step) const;
+  bool Weak(const MatchResult& m) const;
 
   MapperParams params_;
   Segmenter segmenter_;

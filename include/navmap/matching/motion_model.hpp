@@ -78,16 +78,16 @@ struct params::Table<MotionModelParams> {
       params::Number("constant_velocity_scale", &M::constant_velocity_scale, "1", R::Ge(1),
                      "sigma inflation without odometry"),
       params::Number("step_jump_factor", &M::step_jump_factor, "1", R::Gt(0),
-                     "without usable stamps: jumps beyond this many 90th percentiles of the "
-                     "recent steps"));
+                     "without usable stamps: steps longer than this many 90th percentiles of "
+                     "the recent steps' lengths are jumps"));
 };
 
 inline std::vector<Violation> MotionModelParams::Validate() const {
   return params::ValidateFields(*this);
 }
 
-/// The recent odometry steps of a log (distance and turn per scan). When the stamps say nothing
-/// of the time between two scans, a step is judged against these instead of against a rate.
+/// The recent odometry steps of a log (their lengths). When the stamps say nothing of the time
+/// between two scans, a step is judged against these instead of against a rate.
 class RecentSteps {
  public:
   static constexpr std::size_t kWindow = 64;  ///< steps kept
