@@ -29,11 +29,23 @@ const Pose2 kT_odom_world(1.5, -0.5, 0.4);
 /// A straight drive through the room-with-boxes world, 0.1 m and 0.01 rad per scan, 0.1 s apart.
 Pose2 Truth(int k) { return Pose2(4.0 + 0.1 * k, 1.5, 0.2 + 0.01 * k); }
 
-/// The scan taken at Truth(k) with exact odometry (moved by `odometry_error`, in the robot frame).
-Scan ScanAt(int k, const Pose2& odometry_error = Pose2()) {
+/// A simulated Hokuyo scan of the room-with-boxes world from `T_world_robot`, with `seed`.
+Scan RoomScan(const Pose2& T_world_robot, std::uint64_t seed) {
   static const sim::World world = sim::RoomWithBoxesWorld();
   static const sim::Simulator simulator(sim::HokuyoUtm30lx());
-  Scan scan = simulator.Simulate(world, Truth(k), 100 + static_cast<std::uint64_t>(k)).scan;
+  return simulator.Simulate(world, T_world_robot, seed).scan;
+}
+
+/// A keyframe drive through the room with boxes: 1 m per scan, a 0.6 rad turn at scan 4.
+Pose2 KeyframeTurnTruth(int k) {
+  Pose2 T(2.0, 4.0, 0.0);
+  for (int i = 1; i <= k; ++i) T = T * Pose2(1.0, 0.0, i == 4 ? 0.6 : 0.0);
+  return T;
+}
+
+/// The scan taken at Truth(k) with exact odometry (moved by `odometry_error`, in the robot frame).
+Scan ScanAt(int k, const Pose2& odometry_error = Pose2()) {
+  Scan scan = RoomScan(Truth(k), 100 + static_cast<std::uint64_t>(k));
   scan.T_odom_robot = kT_odom_world * Truth(k) * odometry_error;
   scan.stamp_s = 0.1 * k;
   return scan;
@@ -126,10 +138,8 @@ TEST(IncrementalMapperStep, ACornerOfAKeyframeLogWithoutStampsIsNoJump) {
     for (int i = 1; i <= k; ++i) T = T * Pose2(0.3, 0.0, i == 11 ? 0.7 : 0.0);
     return T;
   };
-  static const sim::World world = sim::RoomWithBoxesWorld();
-  static const sim::Simulator simulator(sim::HokuyoUtm30lx());
   const auto scan_at = [&](int k, const Pose2& odometry) {
-    Scan scan = simulator.Simulate(world, truth(k), 700 + static_cast<std::uint64_t>(k)).scan;
+    Scan scan = RoomScan(truth(k), 700 + static_cast<std::uint64_t>(k));
     scan.T_odom_robot = odometry;
     scan.stamp_s = 0.0;
     return scan;
@@ -188,18 +198,12 @@ TEST(IncrementalMapperStep, AnUncertainPredictionIsSearchedAndTheSearchSeedsTheM
   // motion model allows in 1 s), and scan 4 turns by 0.6 rad. The constant-velocity prediction of that scan is 0.6 rad off (3 m
   // at 5 m), far outside the correlator's gates but within 3 sigma of the prediction; the
   // correlative search over that window finds the pose.
-  const auto truth = [](int k) {
-    Pose2 T(2.0, 4.0, 0.0);
-    for (int i = 1; i <= k; ++i) T = T * Pose2(1.0, 0.0, i == 4 ? 0.6 : 0.0);
-    return T;
-  };
+  const auto truth = KeyframeTurnTruth;
   const auto run = [&truth](const MapperParams& params) {
-    static const sim::World world = sim::RoomWithBoxesWorld();
-    static const sim::Simulator simulator(sim::HokuyoUtm30lx());
     IncrementalMapper mapper(params);
     std::vector<StepResult> steps;
     for (int k = 0; k < 7; ++k) {
-      Scan scan = simulator.Simulate(world, truth(k), 300 + static_cast<std::uint64_t>(k)).scan;
+      Scan scan = RoomScan(truth(k), 300 + static_cast<std::uint64_t>(k));
       scan.stamp_s = k;  // 1 s apart
       steps.push_back(mapper.Process(scan));
     }
@@ -241,22 +245,16 @@ TEST(IncrementalMapperStep, AnOdometryThatLostATurnIsFoundByTheWidestHeadingSear
   // 0.1 x 0.1 + 0.05 x 1 rad) and outside the search's 3 sigma window, and constant velocity
   // (no turn) is 0.6 rad off. Every match is unusable or weak; the largest heading window
   // (0.8 rad) finds the turn.
-  const auto truth = [](int k) {
-    Pose2 T(2.0, 4.0, 0.0);
-    for (int i = 1; i <= k; ++i) T = T * Pose2(1.0, 0.0, i == 4 ? 0.6 : 0.0);
-    return T;
-  };
+  const auto truth = KeyframeTurnTruth;
   const auto odometry = [&truth](int k) {
     if (k < 4) return truth(k);
     return truth(3) * Pose2(1.0, 0.0, 0.1) * truth(4).Between(truth(k));
   };
   const auto run = [&](const MapperParams& params) {
-    static const sim::World world = sim::RoomWithBoxesWorld();
-    static const sim::Simulator simulator(sim::HokuyoUtm30lx());
     IncrementalMapper mapper(params);
     std::vector<StepResult> steps;
     for (int k = 0; k < 7; ++k) {
-      Scan scan = simulator.Simulate(world, truth(k), 500 + static_cast<std::uint64_t>(k)).scan;
+      Scan scan = RoomScan(truth(k), 500 + static_cast<std::uint64_t>(k));
       scan.T_odom_robot = odometry(k);
       scan.stamp_s = k;
       steps.push_back(mapper.Process(scan));

@@ -52,32 +52,32 @@ std::vector<Eigen::Vector2d> ValidPoints(const Scan& scan) {
 // Whether the prediction needs the wide search: not from the odometry (constant velocity, a
 // jump), after an unusable match, with a match from it that is unusable or weak, or with an
 // uncertainty whose window_sigmas at the scan's RMS range exceed the first gate (a large step).
-bool IncrementalMapper::Uncertain(const Scan& scan, const Predicted& pred,
+bool IncrementalMapper::Uncertain(const Scan& scan, const Predicted& pred, const PosePrior& prior,
                                   const MatchResult& match) const {
-  if (!FromOdometry(pred.kind) || !last_usable_ || !match.usable() ||
-      match.inlier_fraction() < params_.retry_below_fraction) {
-    return true;
-  }
-  const Eigen::Matrix3d cov = SensorPrior(scan, pred).covariance;
+  if (!FromOdometry(pred.kind) || !last_usable_ || Weak(match)) return true;
+  const Eigen::Matrix3d& cov = prior.covariance;
   const double r = RmsRange(scan);
-  const double displacement_sigma_m = std::sqrt(std::max(cov(0, 0), cov(1, 1)) + cov(2, 2) * r * r);
-  return !(params_.search.window_sigmas * displacement_sigma_m <= params_.correlator.initial_gate_m);
+  const double displacement_sigma_m =
+      std::sqrt(std::max(cov(0, 0), cov(1, 1)) + cov(2, 2) * r * r);
+  return !(params_.search.window_sigmas * displacement_sigma_m <=
+           params_.correlator.initial_gate_m);
 }
 
 // The search of an uncertain prediction (Uncertain), over window_sigmas of it.
 void IncrementalMapper::SearchIfUncertain(const Scan& scan, const Predicted& predicted,
                                           StepResult& step) const {
-  if (!Uncertain(scan, predicted, step.match)) return;
   const PosePrior prior = SensorPrior(scan, predicted);
-  SearchAndMatch(scan, prior, WindowOf(prior.covariance, params_.search), step.search, step);
+  if (!Uncertain(scan, predicted, prior, step.match)) return;
+  SearchAndMatch(scan, prior, WindowOf(prior.covariance, params_.search), false, step.search, step);
 }
 
 // The correlative search over `window` around `prior`'s mean, over the map's points within reach
-// of the scan; its best pose seeds a match judged against `prior`, kept when it is usable and
-// has more inliers than step.match (or that one is unusable). What it did goes into `search`.
+// of the scan; its best pose seeds a match judged against `prior`, kept when it is usable (not
+// weak either, with `only_strong`) and has more inliers than step.match (or that one is
+// unusable). What it did goes into `search`.
 bool IncrementalMapper::SearchAndMatch(const Scan& scan, const PosePrior& prior,
-                                       const SearchWindow& window, StepSearch& search,
-                                       StepResult& step) const {
+                                       const SearchWindow& window, bool only_strong,
+                                       StepSearch& search, StepResult& step) const {
   const CorrelativeSearchParams& p = params_.search;
   search.searched = true;
   search.window = window;
@@ -99,7 +99,8 @@ bool IncrementalMapper::SearchAndMatch(const Scan& scan, const PosePrior& prior,
   search.score = best.front().score;
   MatchResult seeded = correlator_.MatchFrom(map_, scan, segmentation_.segments, prior,
                                              best.front().T_map_sensor, params_.use_prior);
-  if (!seeded.usable() || (step.match.usable() && seeded.inliers <= step.match.inliers)) {
+  if (!seeded.usable() || (only_strong && Weak(seeded)) ||
+      (step.match.usable() && seeded.inliers <= step.match.inliers)) {
     return false;
   }
   step.match = std::move(seeded);
@@ -117,19 +118,16 @@ bool IncrementalMapper::SearchAndMatch(const Scan& scan, const PosePrior& prior,
 bool IncrementalMapper::WidenedSearch(const Scan& scan, const Predicted& pred,
                                       StepResult& step) const {
   const CorrelativeSearchParams& p = params_.search;
-  const PosePrior narrow = SensorPrior(scan, pred);
-  SearchWindow widest = step.search.searched ? step.search.window : WindowOf(narrow.covariance, p);
+  SearchWindow widest = step.search.searched ? step.search.window
+                                             : WindowOf(SensorPrior(scan, pred).covariance, p);
   // The prediction's own window was the widest in heading already: nothing new to search.
   if (!(widest.angular_rad < p.max_window_rad)) return false;
   widest.angular_rad = p.max_window_rad;
   Predicted wide = pred;
   const double s_theta = p.max_window_rad / p.window_sigmas;
   wide.covariance(2, 2) = std::max(wide.covariance(2, 2), s_theta * s_theta);
-  const MatchResult before = step.match;
   StepSearch search;
-  const bool seeded = SearchAndMatch(scan, SensorPrior(scan, wide), widest, search, step);
-  const bool kept = seeded && !Weak(step.match);
-  if (seeded && !kept) step.match = before;
+  const bool kept = SearchAndMatch(scan, SensorPrior(scan, wide), widest, true, search, step);
   step.search.widened = true;
   step.search.widened_kept = kept;
   step.search.widened_score = search.score;

@@ -163,11 +163,12 @@ class IncrementalMapper {
   Predicted ConstantVelocity(const Scan& scan) const;
   MatchResult MatchFrom(const Scan& scan, const Predicted& pred) const;
   PosePrior SensorPrior(const Scan& scan, const Predicted& pred) const;
-  bool Uncertain(const Scan& scan, const Predicted& pred, const MatchResult& match) const;
+  bool Uncertain(const Scan& scan, const Predicted& pred, const PosePrior& prior,
+                 const MatchResult& match) const;
   // The searches (mapper_search.cpp).
   void SearchIfUncertain(const Scan& scan, const Predicted& predicted, StepResult& step) const;
   bool SearchAndMatch(const Scan& scan, const PosePrior& prior, const SearchWindow& window,
-                      StepSearch& search, StepResult& step) const;
+                      bool only_strong, StepSearch& search, StepResult& step) const;
   bool WidenedSearch(const Scan& scan, const Predicted& pred, StepResult& step) const;
   bool Weak(const MatchResult& m) const;
 
