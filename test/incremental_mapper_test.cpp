@@ -291,8 +291,10 @@ TEST(IncrementalMapperStep, AWidenedSearchThatKeepsNothingLeavesTheStepAsWithout
   // Scan 3's ranges are replaced by a seeded scatter that fits no wall: every match is weak, and
   // the largest heading window is searched too without finding a match worth keeping. The step
   // is then the one the mapper gives without the widening (same match, pose and insertion); its
-  // search fields describe the first search, and the widened ones the widened search.
-  const auto run = [](const MapperParams& params) {
+  // search fields describe the first search, and the widened ones the widened search. (The
+  // scatter lies on no surface: the test of that is off here, so that it is matched at all.)
+  const auto run = [](MapperParams params) {
+    params.min_surface_fraction = 0.0;
     IncrementalMapper mapper(params);
     for (int k = 0; k < 3; ++k) mapper.Process(ScanAt(k));
     Scan scatter = ScanAt(3);
@@ -350,10 +352,52 @@ TEST(IncrementalMapperStep, UnusableMatchKeepsThePredictionAndInsertsNothing) {
   EXPECT_LT(ErrorM(next.T_map_robot, 2), 0.05) << Describe(next);
 }
 
+TEST(IncrementalMapperStep, AScanOfRandomRangesLiesOnNoSurfaceAndIsNeitherMatchedNorInserted) {
+  const std::uint64_t seed = 5;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> range(0.5, 20.0);
+  Scan garbage = ScanAt(2);
+  for (std::size_t i = 0; i < garbage.size(); ++i) {
+    if (garbage.valid(i)) garbage.ranges_m[i] = range(rng);
+  }
+  garbage.Classify();
+  MapperParams off;
+  off.min_surface_fraction = 0.0;
+  for (const MapperParams& params : {MapperParams{}, off}) {
+    SCOPED_TRACE("min_surface_fraction " + std::to_string(params.min_surface_fraction) +
+                 ", seed " + std::to_string(seed));
+    IncrementalMapper mapper(params);
+    mapper.Process(ScanAt(0));
+    const StepResult before = mapper.Process(ScanAt(1));
+    const std::size_t segments = mapper.map().segments().size();
+    const StepResult step = mapper.Process(garbage);
+    EXPECT_LT(step.surface_fraction, 0.3) << Describe(step);
+    if (params.min_surface_fraction == 0.0) {
+      // Without the test the random ranges are matched like a scan (and may be inserted).
+      EXPECT_NE(step.match.status, MatchStatus::kNoSurface) << Describe(step);
+      continue;
+    }
+    EXPECT_EQ(step.match.status, MatchStatus::kNoSurface) << Describe(step);
+    EXPECT_NE(step.match.message.find("no surface"), std::string::npos) << step.match.message;
+    EXPECT_FALSE(step.inserted);
+    EXPECT_EQ(mapper.map().segments().size(), segments);
+    // The pose is the prediction: the last estimate moved by the odometry increment.
+    const Pose2 predicted =
+        before.T_map_robot * ScanAt(1).T_odom_robot->Between(*garbage.T_odom_robot);
+    EXPECT_TRUE(SamePose(step.T_map_robot, predicted)) << Describe(step);
+    // The next scan matches again.
+    const StepResult next = mapper.Process(ScanAt(3));
+    EXPECT_TRUE(next.match.usable()) << Describe(next);
+    EXPECT_GT(next.surface_fraction, 0.9);
+    EXPECT_LT(ErrorM(next.T_map_robot, 3), 0.05) << Describe(next);
+  }
+}
+
 TEST(MapperParamsValidate, NamesEveryBrokenFieldWithItsValue) {
   EXPECT_TRUE(MapperParams{}.Validate().empty());
   MapperParams p;
   p.retry_below_fraction = 1.5;
+  p.min_surface_fraction = -0.5;
   p.motion.max_speed_mps = 0.0;
   p.correlator.initial_gate_m = -1.0;
   const std::vector<Violation> v = p.Validate();
@@ -368,6 +412,7 @@ TEST(MapperParamsValidate, NamesEveryBrokenFieldWithItsValue) {
   std::string all;
   for (const Violation& x : v) all += x.field + " = " + x.value + ": " + x.rule + "\n";
   EXPECT_TRUE(has("retry_below_fraction", "1.5")) << all;
+  EXPECT_TRUE(has("min_surface_fraction", "-0.5")) << all;
   EXPECT_TRUE(has("max_speed_mps", "0")) << all;
   EXPECT_TRUE(has("initial_gate_m", "-1")) << all;
 

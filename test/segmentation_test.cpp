@@ -3,13 +3,16 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <random>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "navmap/geometry/angles.hpp"
 #include "navmap/segmentation/segmenter.hpp"
+#include "navmap/segmentation/surface_beams.hpp"
 #include "support/scans.hpp"
 
 namespace navmap {
@@ -419,6 +422,46 @@ TEST(Segmenter, PhasesEqualTheOneCallRun) {
     EXPECT_EQ(once.segments[i].first_beam, phased.segments[i].first_beam);
     EXPECT_EQ(once.segments[i].start, phased.segments[i].start);
   }
+}
+
+// A wall continues beam to beam; ranges at random do not (surface_beams.hpp).
+TEST(SurfaceBeams, WallsContinueBeamToBeamRandomRangesDoNot) {
+  const BreakpointParams bound;
+  const SurfaceBeams box = CountSurfaceBeams(BoxScan(), bound);
+  EXPECT_EQ(box.tested, 361);
+  EXPECT_EQ(box.continuing, 361);  // the corners too: the other side's beam continues
+  for (const double step_deg : {1.0, 0.25}) {
+    const std::uint64_t seed = 11;
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> range(0.5, 20.0);
+    const int n = static_cast<int>(180.0 / step_deg) + 1;
+    std::vector<double> r(static_cast<std::size_t>(n));
+    for (double& x : r) x = range(rng);
+    SensorModel sm;
+    sm.range_noise_m = 0.01;
+    const SurfaceBeams random =
+        CountSurfaceBeams(Scan::FromUniform(-kPi / 2, step_deg * kDeg, r, sm), bound);
+    EXPECT_EQ(random.tested, n);
+    // About 1 pair in 9 links at 1 degree (1 in 40 at 0.25): a beam with two neighbours
+    // continues one about 1 time in 5.
+    EXPECT_LT(random.fraction(), 0.3) << "seed " << seed << ", " << step_deg << " deg: "
+                                      << random.continuing << " of " << random.tested;
+  }
+}
+
+TEST(SurfaceBeams, BeamsWithoutAValidNeighbourCloserThanLambdaAreNotTested) {
+  const BreakpointParams bound;  // lambda 10 degrees
+  Scan isolated = BoxScan();
+  for (std::size_t i = 0; i < isolated.size(); i += 2) isolated.status[i] = BeamStatus::kMaxRange;
+  const SurfaceBeams alone = CountSurfaceBeams(isolated, bound);
+  EXPECT_EQ(alone.tested, 0);
+  EXPECT_EQ(alone.fraction(), 1.0);
+  // Beams 12 degrees apart: lambda or more, so no pair is tested.
+  const SurfaceBeams sparse =
+      CountSurfaceBeams(Scan::FromUniform(0.0, 12.0 * kDeg, {2.0, 9.0, 3.0, 7.0}, SensorModel{}),
+                        bound);
+  EXPECT_EQ(sparse.tested, 0);
+  EXPECT_EQ(CountSurfaceBeams(Scan{}, bound).fraction(), 1.0);
 }
 
 }  // namespace

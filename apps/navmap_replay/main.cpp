@@ -35,7 +35,7 @@ void OpenOutputs(const Options& opt, Outputs& out) {
     if (!out.report) throw navmap::Error("cannot write " + opt.report);
     out.report << "index,stamp,prediction,status,inserted,segments,matches,inliers,iterations,"
                   "t_segment_ms,t_match_ms,t_map_ms,map_segments,scan_points,search,widened,"
-                  "t_search_ms\n";
+                  "t_search_ms,surface_fraction\n";
   }
 }
 
@@ -46,12 +46,12 @@ void WriteReportLine(std::ofstream& out, long index, const navmap::Scan& scan,
   const char* widened = !q.widened ? "none" : q.widened_kept ? "kept" : "tried";
   char buf[400];
   std::snprintf(buf, sizeof buf,
-                "%ld,%.6f,%s,%s,%d,%d,%d,%d,%d,%.4f,%.4f,%.4f,%zu,%d,%s,%s,%.4f\n", index,
+                "%ld,%.6f,%s,%s,%d,%d,%d,%d,%d,%.4f,%.4f,%.4f,%zu,%d,%s,%s,%.4f,%.4f\n", index,
                 scan.stamp_s, navmap::ToString(s.prediction),
                 s.prediction == navmap::Prediction::kFirstScan ? "first" : navmap::ToString(s.match.status),
                 s.inserted ? 1 : 0, s.segments, s.match.matches, s.match.inliers, s.match.iterations,
                 s.t_segment_ms, s.t_match_ms, s.t_map_ms, map_segments, s.match.scan_points, search,
-                widened, s.t_search_ms);
+                widened, s.t_search_ms, s.surface_fraction);
   out << buf;
 }
 

@@ -25,7 +25,7 @@ void BindResults(py::module_& m) {
   py::class_<MatchResult>(m, "MatchResult", "The outcome of one scan-to-map correlation.")
       .def_property_readonly("status", [](const MatchResult& r) { return ToString(r.status); },
                              "converged, degenerate, too-few-matches, rejected-by-prior, "
-                             "empty-map or invalid-input (see usable)")
+                             "empty-map, invalid-input or no-surface (see usable)")
       .def_readonly("T_map_sensor", &MatchResult::T_map_sensor, "the estimate (the guess if unusable)")
       .def_property_readonly(
           "covariance", [](const MatchResult& r) { return MatrixArray<3>(r.covariance); },
@@ -67,6 +67,9 @@ void BindResults(py::module_& m) {
                              "the search's best score (0-1)")
       .def_readonly("t_search_ms", &StepResult::t_search_ms, "of t_match_ms, the search [ms]")
       .def_readonly("segments", &StepResult::segments, "segments of the scan")
+      .def_readonly("surface_fraction", &StepResult::surface_fraction,
+                    "of the valid beams with a neighbour, the fraction continuing it; below "
+                    "min_surface_fraction the scan lies on no surface (status no-surface)")
       .def_readonly("sanitized", &StepResult::sanitized)
       .def_readonly("t_segment_ms", &StepResult::t_segment_ms)
       .def_readonly("t_match_ms", &StepResult::t_match_ms)

@@ -106,3 +106,23 @@ def test_mapper_parameters():
     p.segmenter.algorithm = "sef"
     p.map.merge_gap_m = 0.5
     assert navmap.IncrementalMapper(p).params.map.merge_gap_m == 0.5
+
+
+def test_a_scan_of_random_ranges_lies_on_no_surface(sena_scans):
+    mapper = navmap.IncrementalMapper()
+    for scan in sena_scans[:10]:
+        step = mapper.process(scan)
+    assert step.surface_fraction > 0.5
+    real = sena_scans[10]
+    rng = np.random.default_rng(3)
+    ranges = rng.uniform(0.5, 20.0, len(real.ranges))
+    garbage = navmap.Scan(ranges, real.angles, stamp_s=real.stamp_s, odometry=real.odometry,
+                          sensor=real.sensor, sensor_pose=real.sensor_pose)
+    segments = len(mapper.map)
+    step = mapper.process(garbage)
+    assert step.surface_fraction < 0.3
+    assert step.match.status == "no-surface" and not step.match.usable and not step.inserted
+    assert "no surface" in step.match.message
+    assert len(mapper.map) == segments
+    assert mapper.process(sena_scans[11]).match.usable
+    assert navmap.IncrementalMapper(min_surface_fraction=0.0).params.min_surface_fraction == 0.0

@@ -46,6 +46,7 @@ const char* ToString(MatchStatus s) {
     case MatchStatus::kRejectedByPrior: return "rejected-by-prior";
     case MatchStatus::kEmptyMap: return "empty-map";
     case MatchStatus::kInvalidInput: return "invalid-input";
+    case MatchStatus::kNoSurface: return "no-surface";
   }
   return "?";
 }

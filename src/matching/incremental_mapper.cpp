@@ -6,6 +6,7 @@
 #include <string>
 
 #include "mapper_internal.hpp"
+#include "navmap/segmentation/surface_beams.hpp"
 
 namespace navmap {
 
@@ -167,8 +168,10 @@ void IncrementalMapper::Step(const Scan& scan, StepResult& step) {
       // scans and accumulates its errors.
       const Predicted predicted = PredictPose(scan, step);
       // Section 7: the errors are corrected "by correlating the present laser image and last
-      // navigation map" (segment-point correlation, eq. 9), tried again when that is weak.
-      const Predicted matched_from = Match(scan, predicted, step);
+      // navigation map" (segment-point correlation, eq. 9), tried again when that is weak;
+      // not when the scan's beams lie on no surface.
+      const Predicted matched_from =
+          OnSurfaces(scan, predicted, step) ? Match(scan, predicted, step) : predicted;
       // Section 7: the correlation gives the corrected position and orientation.
       Accept(scan, matched_from, step);
     }
@@ -197,6 +200,22 @@ IncrementalMapper::Predicted IncrementalMapper::PredictPose(const Scan& scan, St
     recent_steps_.Add(T_odom_robot_prev_->Between(*scan.T_odom_robot));
   }
   return predicted;
+}
+
+// Whether the scan's beams lie on surfaces (surface_beams.hpp). When they do not, the step's
+// match says so (kNoSurface) and stays unusable.
+bool IncrementalMapper::OnSurfaces(const Scan& scan, const Predicted& predicted,
+                                   StepResult& step) const {
+  const SurfaceBeams beams = CountSurfaceBeams(scan, params_.segmenter.breakpoint());
+  step.surface_fraction = beams.fraction();
+  if (beams.fraction() >= params_.min_surface_fraction) return true;
+  step.match = MatchResult{};
+  step.match.status = MatchStatus::kNoSurface;
+  step.match.T_map_sensor = predicted.T_map_robot * scan.T_robot_sensor;
+  step.match.message = std::to_string(beams.continuing) + " of " + std::to_string(beams.tested) +
+                       " beams continue a neighbouring beam, fewer than min_surface_fraction " +
+                       std::to_string(params_.min_surface_fraction) + ": no surface";
+  return false;
 }
 
 // Match, with its searches and retry: an uncertain prediction is searched (SearchAndMatch); a

@@ -131,6 +131,9 @@ enum class MatchStatus {
   kRejectedByPrior,  ///< the match disagrees with the odometry prior: not usable
   kEmptyMap,         ///< nothing to match against: not usable
   kInvalidInput,     ///< the initial pose is not finite or beyond navmap/limits.hpp: not usable
+  /// The scan's beams lie on no surface (MapperParams::min_surface_fraction): not correlated,
+  /// not usable. Set by the mapper, never by Correlator::Match.
+  kNoSurface,
 };
 
 const char* ToString(MatchStatus s);

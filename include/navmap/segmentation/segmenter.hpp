@@ -49,6 +49,15 @@ struct SegmenterParams {
     }
     return 0.0;
   }
+  /// The chosen algorithm's breakpoint bound.
+  [[nodiscard]] const BreakpointParams& breakpoint() const {
+    switch (algorithm) {
+      case Algorithm::kSef: return sef.breakpoint;
+      case Algorithm::kLt: return lt.breakpoint;
+      case Algorithm::kIepf: break;
+    }
+    return iepf.breakpoint;
+  }
   /// Sets the main threshold to exactly `t` at range 0 (the range growth stays): the noise
   /// floor is switched off, so T is what the caller asked for, as in the paper's tables.
   void set_main_threshold_m(double t) {
