@@ -37,7 +37,8 @@ inline SurfaceBeams CountSurfaceBeams(const Scan& scan, const BreakpointParams& 
                                                                 scan.status.size()));
   // Whether beams i and i + 1 are both valid and close enough in angle to be tested, and
   // whether the second continues the first.
-  // The bound's factor and cos(dphi) are worked out again only when the spacing changes.
+  // The bound's factor and cos(dphi) are worked out again only when the spacing changes by
+  // more than its rounding (evenly spaced angles differ in their last bits from pair to pair).
   double dphi_last = -1.0, factor = 0.0, cos_dphi = 1.0;
   const double offset_m = bound.MaxGap(0.0, 0.0, scan.sensor.range_noise_m);
   auto pair = [&](std::size_t i, bool& tested) {
@@ -46,7 +47,7 @@ inline SurfaceBeams CountSurfaceBeams(const Scan& scan, const BreakpointParams& 
     const double dphi = std::abs(scan.angles_rad[i + 1] - scan.angles_rad[i]);
     if (!(dphi > 0.0) || dphi >= bound.lambda_rad) return false;
     tested = true;
-    if (dphi != dphi_last) {
+    if (std::abs(dphi - dphi_last) > 1e-9 * dphi) {
       dphi_last = dphi;
       factor = bound.MaxGap(1.0, dphi, scan.sensor.range_noise_m) - offset_m;
       cos_dphi = std::cos(dphi);
