@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <random>
 #include <string>
@@ -390,6 +391,45 @@ TEST(IncrementalMapperStep, AScanOfRandomRangesLiesOnNoSurfaceAndIsNeitherMatche
     EXPECT_TRUE(next.match.usable()) << Describe(next);
     EXPECT_GT(next.surface_fraction, 0.9);
     EXPECT_LT(ErrorM(next.T_map_robot, 3), 0.05) << Describe(next);
+  }
+}
+
+TEST(IncrementalMapperStep, AMapTheFirstScanCouldNotStartStartsWithTheNextThatCan) {
+  // A scanner's first frame may see nothing (every beam "no return") or be garbage (random
+  // ranges): the map then starts with the next scan that has a segment, at its odometry pose.
+  Scan blind = ScanAt(0);
+  for (double& r : blind.ranges_m) r = blind.sensor.max_range_m;
+  blind.Classify();
+  Scan garbage = ScanAt(0);
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> range(0.5, 20.0);
+  for (std::size_t i = 0; i < garbage.size(); ++i) {
+    if (garbage.valid(i)) garbage.ranges_m[i] = range(rng);
+  }
+  garbage.Classify();
+  for (const Scan& first : {blind, garbage}) {
+    SCOPED_TRACE(&first == &blind ? "blind" : "garbage, seed 9");
+    IncrementalMapper mapper;
+    const StepResult s0 = mapper.Process(first);
+    EXPECT_EQ(s0.prediction, Prediction::kFirstScan);
+    EXPECT_TRUE(mapper.map().empty());
+    EXPECT_TRUE(SamePose(s0.T_map_robot, *first.T_odom_robot)) << Describe(s0);
+    if (&first == &garbage) {
+      EXPECT_EQ(s0.match.status, MatchStatus::kNoSurface) << Describe(s0);
+      EXPECT_FALSE(s0.inserted);
+      EXPECT_EQ(mapper.map().num_points(), 0u);
+    }
+    const StepResult s1 = mapper.Process(ScanAt(1));
+    EXPECT_EQ(s1.match.status, MatchStatus::kEmptyMap) << Describe(s1);
+    EXPECT_TRUE(s1.inserted);
+    EXPECT_FALSE(mapper.map().empty());
+    // The prediction: the first scan's odometry pose moved by the odometry increment.
+    const Pose2 d = ScanAt(1).T_odom_robot->Between(s1.T_map_robot);
+    EXPECT_LT(d.translation().norm() + std::abs(d.theta()), 1e-12) << Describe(s1);
+    const StepResult s2 = mapper.Process(ScanAt(2));
+    EXPECT_TRUE(s2.match.usable()) << Describe(s2);
+    EXPECT_TRUE(s2.inserted);
+    EXPECT_LT(ErrorM(s2.T_map_robot, 2), 0.05) << Describe(s2);
   }
 }
 

@@ -163,15 +163,22 @@ void IncrementalMapper::Step(const Scan& scan, StepResult& step) {
     if (scans_ == 0) {
       // Section 7: "The basic navigation map is the first segmented scan."
       Initialise(scan, step);
+      OnSurfaces(scan, T_map_robot_, step);
     } else {
       // Section 7: the internal localisation (dead reckoning, [Von96]) tracks the pose between
       // scans and accumulates its errors.
       const Predicted predicted = PredictPose(scan, step);
       // Section 7: the errors are corrected "by correlating the present laser image and last
       // navigation map" (segment-point correlation, eq. 9), tried again when that is weak;
-      // not when the scan's beams lie on no surface.
-      const Predicted matched_from =
-          OnSurfaces(scan, predicted, step) ? Match(scan, predicted, step) : predicted;
+      // not when the scan's beams lie on no surface, nor while the map has no segment yet.
+      Predicted matched_from = predicted;
+      if (OnSurfaces(scan, predicted.T_map_robot, step)) {
+        if (map_.empty()) {
+          step.match = MatchFrom(scan, predicted);  // kEmptyMap, at the prediction
+        } else {
+          matched_from = Match(scan, predicted, step);
+        }
+      }
       // Section 7: the correlation gives the corrected position and orientation.
       Accept(scan, matched_from, step);
     }
@@ -204,14 +211,14 @@ IncrementalMapper::Predicted IncrementalMapper::PredictPose(const Scan& scan, St
 
 // Whether the scan's beams lie on surfaces (surface_beams.hpp). When they do not, the step's
 // match says so (kNoSurface) and stays unusable.
-bool IncrementalMapper::OnSurfaces(const Scan& scan, const Predicted& predicted,
+bool IncrementalMapper::OnSurfaces(const Scan& scan, const Pose2& T_map_robot,
                                    StepResult& step) const {
   const SurfaceBeams beams = CountSurfaceBeams(scan, params_.segmenter.breakpoint());
   step.surface_fraction = beams.fraction();
   if (beams.fraction() >= params_.min_surface_fraction) return true;
   step.match = MatchResult{};
   step.match.status = MatchStatus::kNoSurface;
-  step.match.T_map_sensor = predicted.T_map_robot * scan.T_robot_sensor;
+  step.match.T_map_sensor = T_map_robot * scan.T_robot_sensor;
   step.match.message = std::to_string(beams.continuing) + " of " + std::to_string(beams.tested) +
                        " beams continue a neighbouring beam, fewer than min_surface_fraction " +
                        std::to_string(params_.min_surface_fraction) + ": no surface";
@@ -258,9 +265,12 @@ void IncrementalMapper::Accept(const Scan& scan, const Predicted& matched_from,
   T_map_robot_ = T_map_robot;
 }
 
-// Insert: the first scan, and every scan with a usable match, into the map at the accepted pose.
+// Insert: every scan with a usable match into the map at the accepted pose; and, while the map
+// has no segment to match against, every scan that lies on surfaces (the first one, and the
+// next ones when the first saw nothing: a scanner's first frame may be blind or garbage).
 void IncrementalMapper::Insert(const Scan& scan, StepResult& step) {
-  if (scans_ != 0 && !step.match.usable()) return;
+  const bool starts_map = map_.empty() && step.match.status != MatchStatus::kNoSurface;
+  if (!starts_map && !step.match.usable()) return;
   map_.Insert(segmentation_.segments, scan, T_map_robot_ * scan.T_robot_sensor);
   step.inserted = true;
   assert(IdsAreIndices(map_));
@@ -270,7 +280,7 @@ void IncrementalMapper::Insert(const Scan& scan, StepResult& step) {
 void IncrementalMapper::Remember(const Scan& scan, StepResult& step) {
   if (scan.T_odom_robot) T_odom_robot_prev_ = scan.T_odom_robot;
   stamp_prev_s_ = scan.stamp_s;
-  last_usable_ = scans_ == 0 || step.match.usable();
+  last_usable_ = step.inserted || step.match.usable();
   ++scans_;
   step.T_map_robot = T_map_robot_;
 }

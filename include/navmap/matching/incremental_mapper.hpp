@@ -8,7 +8,10 @@
 /// One step (Process) runs these phases, each one named function:
 ///   initialise (first scan only) | predict -> match (with its search and retry) -> accept;
 ///   then insert. A scan whose beams lie on no surface (MapperParams::min_surface_fraction)
-///   skips the match: its pose is the prediction, and it is not inserted.
+///   skips the match: its pose is the prediction, and it is not inserted. While the map has no
+///   segment (the first scans saw nothing, or lay on no surface), each scan that lies on
+///   surfaces is inserted at the prediction: the map starts with the first one that has a
+///   segment.
 /// StepResult times them: t_segment_ms (the scan's check and segmentation), t_match_ms
 /// (initialise or predict, match, accept), t_map_ms (insert); t_search_ms is the part of
 /// t_match_ms spent in the correlative searches.
@@ -53,10 +56,10 @@ struct MapperParams {
   /// lost a turn (wheel slip) beyond its motion model. Its match is kept when it is not weak
   /// and has more inliers.
   bool widen_heading = true;
-  /// A scan (after the first) in which fewer than this fraction of the valid beams continue a
-  /// neighbouring beam within the segmenter's breakpoint bound (surface_beams.hpp) lies on no
-  /// surface: it is not correlated (status kNoSurface) nor inserted, and the pose follows the
-  /// prediction, [0, 1]; 0 never rejects. Real scans: 0.77 or more on every log measured
+  /// A scan in which fewer than this fraction of the valid beams continue a neighbouring beam
+  /// within the segmenter's breakpoint bound (surface_beams.hpp) lies on no surface: it is not
+  /// correlated (status kNoSurface) nor inserted (the first scan included: the map then starts
+  /// with a later one), and the pose follows the prediction, [0, 1]; 0 never rejects. Real scans: 0.77 or more on every log measured
   /// (docs/benchmarks.md); ranges at random: about 0.2.
   double min_surface_fraction = 0.5;
 
@@ -115,14 +118,14 @@ struct StepSearch {
 struct StepResult {
   Pose2 T_map_robot;            ///< the estimate for this scan
   Prediction prediction = Prediction::kFirstScan;
-  MatchResult match;            ///< status kEmptyMap for the first scan
-  bool inserted = false;        ///< the scan's segments went into the map
+  MatchResult match;            ///< kEmptyMap while the map has no segment (the first scan)
+  bool inserted = false;        ///< the scan went into the map (its segments, points, free space)
   bool retried = false;         ///< a weak odometry match was tried again from constant velocity
   StepSearch search;            ///< the correlative searches (of an uncertain prediction, widened)
   int segments = 0;             ///< segments of the scan
   /// Of the scan's valid beams with a neighbour, the fraction whose point continues it
-  /// (surface_beams.hpp; 1 for the first scan, which is never rejected); below
-  /// min_surface_fraction the scan lies on no surface (status kNoSurface).
+  /// (surface_beams.hpp; 1 when no beam has a valid neighbour); below min_surface_fraction the
+  /// scan lies on no surface (status kNoSurface).
   double surface_fraction = 1.0;
   /// Beams and poses of the scan beyond navmap/limits.hpp that were set aside (Scan::Sanitize):
   /// invalid beams, dropped odometry. The readers never return such scans; a caller may.
@@ -169,7 +172,7 @@ class IncrementalMapper {
   void Step(const Scan& scan, StepResult& step);
   void Initialise(const Scan& scan, StepResult& step);
   Predicted PredictPose(const Scan& scan, StepResult& step);
-  bool OnSurfaces(const Scan& scan, const Predicted& predicted, StepResult& step) const;
+  bool OnSurfaces(const Scan& scan, const Pose2& T_map_robot, StepResult& step) const;
   Predicted Match(const Scan& scan, const Predicted& predicted, StepResult& step) const;
   void Accept(const Scan& scan, const Predicted& matched_from, const StepResult& step);
   void Insert(const Scan& scan, StepResult& step);
