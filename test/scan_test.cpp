@@ -1,8 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <random>
+#include <string>
 #include <vector>
 
 #include "navmap/scan/scan.hpp"
@@ -124,6 +127,48 @@ TEST(ScanPreprocessor, EstimatesTheRangeNoiseWhenTheLogDoesNotStateIt) {
   Scan stated = wall;
   stated.sensor.range_noise_m = 0.05;
   EXPECT_EQ(pre.Run(stated).range_noise_m, 0.05);
+}
+
+// Consistent() takes a fast path for the common scan; it must say what Inconsistency() says on
+// every scan, adversarial ones included.
+TEST(Scan, ConsistentSaysWhatInconsistencySays) {
+  const std::uint64_t seed = 17;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double bad_values[] = {nan, 0.0, -1.0, 2e3, std::numeric_limits<double>::infinity(), 1e300};
+  int consistent = 0, trials = 0;
+  for (const std::size_t n : {0u, 1u, 2u, 3u, 4u, 5u, 6u, 17u, 361u}) {
+    for (int t = 0; t < 400; ++t, ++trials) {
+      std::vector<double> ranges(n);
+      for (double& r : ranges) r = 0.1 + 30.0 * u(rng);
+      Scan scan = Scan::FromUniform(-1.5, 3.0 / static_cast<double>(std::max<std::size_t>(n, 1)),
+                                    ranges, SensorModel{});
+      for (std::size_t i = 0; i < n; ++i) {
+        if (u(rng) < 0.2) scan.status[i] = BeamStatus::kMaxRange;
+      }
+      // One to three faults, each at a random beam (valid or not): none on a quarter.
+      const int faults = u(rng) < 0.25 ? 0 : 1 + static_cast<int>(3.0 * u(rng));
+      for (int f = 0; f < faults && n > 0; ++f) {
+        const auto i = static_cast<std::size_t>(u(rng) * static_cast<double>(n)) % n;
+        const double v = bad_values[static_cast<std::size_t>(6.0 * u(rng)) % 6];
+        switch (static_cast<int>(4.0 * u(rng))) {
+          case 0: scan.ranges_m[i] = v; break;
+          case 1: scan.angles_rad[i] = v; break;
+          case 2: scan.angles_rad[i] = i > 0 ? scan.angles_rad[i - 1] : -100.0; break;
+          default: scan.angles_rad[i] = 2.0 * limits::kMaxFieldOfViewRad * (u(rng) < 0.5 ? 1 : -1) *
+                                        (u(rng) < 0.5 ? 1.0 : 1.0000001);
+        }
+      }
+      const std::string why = scan.Inconsistency();
+      ASSERT_EQ(scan.Consistent(), why.empty())
+          << "seed " << seed << ", n " << n << ", trial " << t << ": " << why;
+      consistent += why.empty() ? 1 : 0;
+    }
+  }
+  // Both answers occur often enough for the comparison to mean something.
+  EXPECT_GT(consistent, trials / 5);
+  EXPECT_LT(consistent, trials * 4 / 5);
 }
 
 }  // namespace

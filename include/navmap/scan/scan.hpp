@@ -12,6 +12,9 @@
 #include <optional>
 #include <string>
 #include <vector>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "navmap/error.hpp"
 #include "navmap/geometry/pose2.hpp"
@@ -116,7 +119,12 @@ struct Scan {
   /// every valid beam with an angle within two turns and a range in (0, limits::kMaxRangeM], the
   /// angles of the valid beams increasing strictly with the beam index, poses within
   /// limits::kMaxCoordinateM and kMaxHeadingRad. The readers only return such scans.
-  [[nodiscard]] bool Consistent() const { return Inconsistency().empty(); }
+  [[nodiscard]] bool Consistent() const {
+    if (!PoseWithinLimits(T_robot_sensor) || (T_odom_robot && !PoseWithinLimits(*T_odom_robot))) {
+      return false;
+    }
+    return CommonCase() || Inconsistency().empty();
+  }
 
   /// What makes the scan not Consistent() (the first rule broken, naming the beam or the pose and
   /// its values), or "" when it is.
@@ -194,6 +202,41 @@ struct Scan {
   }
 
  private:
+  /// True for the common consistent scan, without a branch per beam: an angle and a status for
+  /// every range, every angle above the one before (then the valid beams' increase too), the
+  /// first and the last within two turns (then all are), and the ranges of the valid beams in
+  /// (0, kMaxRangeM]. False decides nothing (e.g. a NaN angle of an invalid beam): the caller
+  /// then asks Inconsistency(), beam by beam. The poses are not looked at.
+  [[nodiscard]] bool CommonCase() const {
+    const std::size_t n = ranges_m.size();
+    if (angles_rad.size() != n || status.size() != n || n == 0) return false;
+    const double* a = angles_rad.data();
+    const double* r = ranges_m.data();
+    const double max_angle = 2.0 * limits::kMaxFieldOfViewRad;
+    if (!(std::fabs(a[0]) <= max_angle && std::fabs(a[n - 1]) <= max_angle)) return false;
+    // A range out of (0, kMaxRangeM] (NaN included) matters only at a valid beam.
+    const auto range_bad = [&](std::size_t i) {
+      return status[i] == BeamStatus::kValid && !(r[i] > 0.0 && r[i] <= limits::kMaxRangeM);
+    };
+    std::size_t i = 0;
+    bool bad = false;
+#if defined(__SSE2__)
+    const __m128d zero = _mm_setzero_pd(), max_range = _mm_set1_pd(limits::kMaxRangeM);
+    __m128d not_rising = _mm_setzero_pd();
+    for (; i + 2 < n && !bad; i += 2) {
+      // angles i + 1, i + 2 against i, i + 1; ranges i, i + 1
+      const __m128d lo = _mm_loadu_pd(a + i), hi = _mm_loadu_pd(a + i + 1);
+      not_rising = _mm_or_pd(not_rising, _mm_cmpngt_pd(hi, lo));
+      const __m128d ri = _mm_loadu_pd(r + i);
+      const int out = _mm_movemask_pd(_mm_or_pd(_mm_cmpngt_pd(ri, zero), _mm_cmpnle_pd(ri, max_range)));
+      if (out != 0) bad = ((out & 1) != 0 && range_bad(i)) || ((out & 2) != 0 && range_bad(i + 1));
+    }
+    if (_mm_movemask_pd(not_rising) != 0) return false;
+#endif
+    for (; i < n && !bad; ++i) bad = range_bad(i) || (i + 1 < n && !(a[i + 1] > a[i]));
+    return !bad;
+  }
+
   static std::string Number(double v) {
     char text[32];
     std::snprintf(text, sizeof text, "%.9g", v);
