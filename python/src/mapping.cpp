@@ -89,6 +89,8 @@ void BindResults(py::module_& m) {
 void BindMapping(py::module_& m) {
   BindParams<CorrelatorParams>(m, "CorrelatorParams", "Scan-to-map correlation (Ceres).");
   BindParams<MotionModelParams>(m, "MotionModelParams", "Dead-reckoning prediction.");
+  BindParams<CorrelativeSearchParams>(m, "CorrelativeSearchParams",
+                                      "The correlative search of uncertain predictions.");
   BindParams<MapperParams>(m, "MapperParams",
                            "Segmenter, correlator, map and motion model of the mapper.");
   BindResults(m);

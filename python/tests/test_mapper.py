@@ -106,6 +106,9 @@ def test_mapper_parameters():
     p.segmenter.algorithm = "sef"
     p.map.merge_gap_m = 0.5
     assert navmap.IncrementalMapper(p).params.map.merge_gap_m == 0.5
+    p.search.max_window_rad = 0.5  # every nested table is reachable
+    assert navmap.IncrementalMapper(p).params.search.max_window_rad == 0.5
+    assert navmap.IncrementalMapper(search={"enabled": False}).params.search.enabled is False
 
 
 def test_a_scan_of_random_ranges_lies_on_no_surface(sena_scans):

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "mapper_internal.hpp"
@@ -219,9 +220,11 @@ bool IncrementalMapper::OnSurfaces(const Scan& scan, const Pose2& T_map_robot,
   step.match = MatchResult{};
   step.match.status = MatchStatus::kNoSurface;
   step.match.T_map_sensor = T_map_robot * scan.T_robot_sensor;
+  char fraction[32];
+  std::snprintf(fraction, sizeof fraction, "%g", params_.min_surface_fraction);
   step.match.message = std::to_string(beams.continuing) + " of " + std::to_string(beams.tested) +
                        " beams continue a neighbouring beam, fewer than min_surface_fraction " +
-                       std::to_string(params_.min_surface_fraction) + ": no surface";
+                       fraction + ": no surface";
   return false;
 }
 

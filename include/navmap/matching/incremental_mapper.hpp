@@ -59,8 +59,8 @@ struct MapperParams {
   /// A scan in which fewer than this fraction of the valid beams continue a neighbouring beam
   /// within the segmenter's breakpoint bound (surface_beams.hpp) lies on no surface: it is not
   /// correlated (status kNoSurface) nor inserted (the first scan included: the map then starts
-  /// with a later one), and the pose follows the prediction, [0, 1]; 0 never rejects. Real scans: 0.77 or more on every log measured
-  /// (docs/benchmarks.md); ranges at random: about 0.2.
+  /// with a later one), and the pose follows the prediction, [0, 1]; 0 never rejects. Real
+  /// scans: 0.77 or more on every log measured (docs/benchmarks.md); random ranges: about 0.2.
   double min_surface_fraction = 0.5;
 
   [[nodiscard]] std::vector<Violation> Validate() const;
