@@ -7,10 +7,16 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <cstdlib>
+#include <fstream>
+#include <random>
 #include <string>
 
 #include "navmap/eval/trajectory.hpp"
+#include "navmap/geometry/angles.hpp"
 #include "support/live_tools.hpp"
 
 #if defined(NAVMAP_LIVE_BIN)  // the tools are built (NAVMAP_BUILD_APPS)
@@ -83,6 +89,41 @@ TEST(LiveTools, TimErrorReadingsAreNoPoints) {
   EXPECT_LT(MaxDistance(live, replay), 0.02) << out;
 }
 
+
+// A scanner that sends garbage now and then (ranges that continue no neighbour): those scans
+// are tracked by the prediction, never mapped, and the summary counts them.
+TEST(LiveTools, GarbageScansAreCountedAndNotMapped) {
+  const std::string log = Dir() + "garbage.clf";
+  {
+    std::ofstream out(log);
+    std::mt19937_64 rng(21);
+    std::uniform_real_distribution<double> range(0.5, 20.0);
+    for (int k = 0; k < 40; ++k) {
+      std::string line = "FLASER 361";
+      char value[32];
+      for (int i = 0; i < 361; ++i) {
+        // A box 3 m ahead and 2 m either side, as test/support/scans.hpp's BoxScan.
+        const double a = -navmap::kPi / 2 + i * navmap::kPi / 360;
+        const double c = std::cos(a), s = std::sin(a);
+        double r = 1e9;
+        if (c > 1e-12) r = std::min(r, 3.0 / c);
+        if (s > 1e-12) r = std::min(r, 2.0 / s);
+        if (s < -1e-12) r = std::min(r, -2.0 / s);
+        std::snprintf(value, sizeof value, " %.3f", k % 10 == 5 ? range(rng) : r);
+        line += value;
+      }
+      std::snprintf(value, sizeof value, "%.2f", 1.0 + 0.2 * k);
+      out << line << " 0 0 0 0 0 0 " << value << " host " << value << "\n";
+    }
+  }
+  Emulator emu("--fast", 120, log);
+  ASSERT_FALSE(emu.port.empty());
+  const int code = RunLive(emu, "", "live_garbage");
+  const std::string out = ReadFile(Dir() + "live_garbage.out");
+  ASSERT_EQ(code, 0) << out;
+  EXPECT_EQ(Count(out, "scans tracked"), 40) << out;
+  EXPECT_NE(out.find("4 scan(s) on no surface"), std::string::npos) << out;
+}
 
 TEST(LiveTools, PrintConfigNeedsNoScannerAndReadsTheConfigFile) {
   const std::string config = Dir() + "live.conf";

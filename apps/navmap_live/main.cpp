@@ -330,6 +330,7 @@ class Session {
       CheckClocks(scan.stamp_s);
     }
     if (tum_) tum_->Write(scan.stamp_s, step.step.T_map_robot);
+    if (step.step.match.status == navmap::MatchStatus::kNoSurface) ++no_surface_;
     tracked_now_ = true;
   }
 
@@ -469,6 +470,11 @@ class Session {
         "oversized, %ld scans aborted, %ld scans out of order\n",
         d.garbage_bytes, d.checksum_errors, d.truncated, d.malformed, d.oversized, aborted_,
         t.out_of_order_scans);
+    if (no_surface_ > 0) {
+      std::printf("  %ld scan(s) on no surface (their ranges continue no neighbour: garbage), "
+                  "tracked by the prediction, not mapped\n",
+                  no_surface_);
+    }
     if (dropped_at_interrupt_ > 0) {
       std::printf("  %ld completed scan(s) not tracked: read just before the interrupt\n",
                   dropped_at_interrupt_);
@@ -558,6 +564,7 @@ class Session {
   std::deque<Queued> queued_;  // completed scans not yet tracked
   bool interrupted_ = false;
   long dropped_at_interrupt_ = 0;
+  long no_surface_ = 0;  ///< tracked scans whose ranges lie on no surface (kNoSurface)
   std::string strict_error_;
   std::string clock_warning_;
   static constexpr double kClockMismatchS = 10.0;   // odometry this far from a scan: two clocks

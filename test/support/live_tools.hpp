@@ -68,10 +68,10 @@ struct Emulator {
   std::string port, device, odometry_port, sensor_flags;
   bool host_clock = false;  // --clock host: a real-time scanner clock
 
-  explicit Emulator(const std::string& args, int timeout_s = 120)
+  explicit Emulator(const std::string& args, int timeout_s = 120, const std::string& log = kLog)
       : host_clock(args.find("--clock host") != std::string::npos) {
     const std::string cmd = "timeout " + std::to_string(timeout_s) + " " NAVMAP_EMULATOR_BIN " " +
-                            kLog + (args.find("lms2xx") == std::string::npos ? " --port 0 " : " ") +
+                            log + (args.find("lms2xx") == std::string::npos ? " --port 0 " : " ") +
                             args;
     pipe = popen(cmd.c_str(), "r");
     char line[512];
