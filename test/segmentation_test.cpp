@@ -464,5 +464,25 @@ TEST(SurfaceBeams, BeamsWithoutAValidNeighbourCloserThanLambdaAreNotTested) {
   EXPECT_EQ(CountSurfaceBeams(Scan{}, bound).fraction(), 1.0);
 }
 
+// A scan that states no range noise is tested with the noise it is segmented with (its estimate,
+// RangeNoiseOf), not with none: the bound's 3 sigma is the segmenters'.
+TEST(SurfaceBeams, AScanThatStatesNoNoiseIsTestedWithTheNoiseItIsSegmentedWith) {
+  const std::uint64_t seed = 4;
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  Scan unstated = BoxScan(1.0, 0.8, 0.05);
+  for (double& r : unstated.ranges_m) r += noise(rng);
+  unstated.sensor.range_noise_m = 0.0;
+  std::vector<double> scratch;
+  Scan stated = unstated;
+  stated.sensor.range_noise_m = RangeNoiseOf(unstated, scratch);
+  ASSERT_GT(stated.sensor.range_noise_m, 0.02) << "seed " << seed;
+  const BreakpointParams bound;
+  const SurfaceBeams a = CountSurfaceBeams(unstated, bound), b = CountSurfaceBeams(stated, bound);
+  EXPECT_EQ(a.tested, b.tested);
+  EXPECT_EQ(a.continuing, b.continuing) << "seed " << seed;
+  EXPECT_GT(a.fraction(), 0.9) << "seed " << seed;
+}
+
 }  // namespace
 }  // namespace navmap

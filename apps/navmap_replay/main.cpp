@@ -48,10 +48,7 @@ void WriteReportLine(std::ofstream& out, long index, const navmap::Scan& scan,
   std::snprintf(buf, sizeof buf,
                 "%ld,%.6f,%s,%s,%d,%d,%d,%d,%d,%.4f,%.4f,%.4f,%zu,%d,%s,%s,%.4f,%.4f\n", index,
                 scan.stamp_s, navmap::ToString(s.prediction),
-                s.prediction == navmap::Prediction::kFirstScan &&
-                        s.match.status != navmap::MatchStatus::kNoSurface
-                    ? "first"
-                    : navmap::ToString(s.match.status),
+                navmap::StatusName(s),
                 s.inserted ? 1 : 0, s.segments, s.match.matches, s.match.inliers, s.match.iterations,
                 s.t_segment_ms, s.t_match_ms, s.t_map_ms, map_segments, s.match.scan_points, search,
                 widened, s.t_search_ms, s.surface_fraction);

@@ -35,11 +35,8 @@ struct ReplayStats {
   void Add(const navmap::StepResult& s) {
     ++scans;
     ++predictions[navmap::ToString(s.prediction)];
-    // The first scan has no match; it is counted only when it lay on no surface.
-    if (s.prediction != navmap::Prediction::kFirstScan ||
-        s.match.status == navmap::MatchStatus::kNoSurface) {
-      ++statuses[navmap::ToString(s.match.status)];
-    }
+    // The first scan has no match ("first"); it is counted only when it lay on no surface.
+    if (const std::string status = navmap::StatusName(s); status != "first") ++statuses[status];
     inserted += s.inserted ? 1 : 0;
     total_ms.push_back(s.t_segment_ms + s.t_match_ms + s.t_map_ms);
     if (s.search.searched || s.search.widened) search_ms.push_back(s.t_search_ms);

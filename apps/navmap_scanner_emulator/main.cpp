@@ -483,11 +483,11 @@ int Serve(const Options& opt) {
   // The flags navmap_live takes for this log; a value the log does not give (no maximum range,
   // no noise) is left out, so that the line can be passed on as it is.
   const navmap::SensorModel& sensor = first->sensor;
-  char flags[160] = "";
-  std::size_t used = 0;
-  const auto add = [&](const char* flag, double value) {
-    const int n = std::snprintf(flags + used, sizeof flags - used, "%s %.6g ", flag, value);
-    if (n > 0) used = std::min(sizeof flags - 1, used + static_cast<std::size_t>(n));
+  std::string flags;
+  const auto add = [&flags](const char* flag, double value) {
+    char text[64];
+    std::snprintf(text, sizeof text, "%s %.6g ", flag, value);
+    flags += text;
   };
   if (std::isfinite(sensor.max_range_m) && sensor.max_range_m > 0.0) {
     add("--max-range-m", sensor.max_range_m);
@@ -498,8 +498,9 @@ int Serve(const Options& opt) {
   if (std::isfinite(sensor.min_range_m) && sensor.min_range_m >= 0.0) {
     add("--min-range-m", sensor.min_range_m);
   }
-  std::printf("sensor: %s--sensor-pose %.9g,%.9g,%.9g (step %.6g deg, %zu beams)\n", flags, m.x(),
-              m.y(), m.theta(), sensor.angular_resolution_rad * 180.0 / kPi, first->size());
+  std::printf("sensor: %s--sensor-pose %.9g,%.9g,%.9g (step %.6g deg, %zu beams)\n",
+              flags.c_str(), m.x(), m.y(), m.theta(), sensor.angular_resolution_rad * 180.0 / kPi,
+              first->size());
   if (server.odometry() != nullptr) {
     std::printf("odometry on 127.0.0.1:%u\n", static_cast<unsigned>(server.odometry()->port()));
   }

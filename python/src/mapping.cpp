@@ -77,9 +77,7 @@ void BindResults(py::module_& m) {
       .def("__repr__", [](const StepResult& s) {
         return "<navmap.StepResult (" + std::to_string(s.T_map_robot.x()) + ", " +
                std::to_string(s.T_map_robot.y()) + ", " + std::to_string(s.T_map_robot.theta()) +
-               "), " + (s.prediction == Prediction::kFirstScan && s.match.status != MatchStatus::kNoSurface
-                        ? "first"
-                        : ToString(s.match.status)) +
+               "), " + StatusName(s) +
                (s.inserted ? ", inserted>" : ">");
       });
 }

@@ -213,8 +213,9 @@ IncrementalMapper::Predicted IncrementalMapper::PredictPose(const Scan& scan, St
 // Whether the scan's beams lie on surfaces (surface_beams.hpp). When they do not, the step's
 // match says so (kNoSurface) and stays unusable.
 bool IncrementalMapper::OnSurfaces(const Scan& scan, const Pose2& T_map_robot,
-                                   StepResult& step) const {
-  const SurfaceBeams beams = CountSurfaceBeams(scan, params_.segmenter.breakpoint());
+                                   StepResult& step) {
+  const SurfaceBeams beams =
+      CountSurfaceBeams(scan, params_.segmenter.breakpoint(), noise_scratch_);
   step.surface_fraction = beams.fraction();
   if (beams.fraction() >= params_.min_surface_fraction) return true;
   step.match = MatchResult{};

@@ -136,6 +136,14 @@ struct StepResult {
   double t_search_ms = 0.0;      ///< of t_match_ms, the correlative searches [ms]
 };
 
+/// The step's match status as the tools print it: "first" for a first scan that started the
+/// map (it has no match), else the status's name (a first scan on no surface: "no-surface").
+inline const char* StatusName(const StepResult& s) {
+  return s.prediction == Prediction::kFirstScan && s.match.status != MatchStatus::kNoSurface
+             ? "first"
+             : ToString(s.match.status);
+}
+
 class IncrementalMapper {
  public:
   /// Throws InvalidArgument listing every violation.
@@ -172,7 +180,7 @@ class IncrementalMapper {
   void Step(const Scan& scan, StepResult& step);
   void Initialise(const Scan& scan, StepResult& step);
   Predicted PredictPose(const Scan& scan, StepResult& step);
-  bool OnSurfaces(const Scan& scan, const Pose2& T_map_robot, StepResult& step) const;
+  bool OnSurfaces(const Scan& scan, const Pose2& T_map_robot, StepResult& step);
   Predicted Match(const Scan& scan, const Predicted& predicted, StepResult& step) const;
   void Accept(const Scan& scan, const Predicted& matched_from, const StepResult& step);
   void Insert(const Scan& scan, StepResult& step);
@@ -197,6 +205,7 @@ class IncrementalMapper {
   NavMap map_;
   SegmentationResult segmentation_;
   Scan checked_;  ///< a sanitized copy of a scan that is not Consistent()
+  std::vector<double> noise_scratch_;  ///< the range noise estimate of a scan that states none
   long scans_ = 0;
   Pose2 T_map_robot_;                      ///< last estimate
   Pose2 velocity_;                         ///< last increment, for constant velocity

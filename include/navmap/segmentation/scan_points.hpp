@@ -62,6 +62,15 @@ struct ScanPoints {
 /// The range noise used when neither the scan states it nor its data give an estimate [m].
 inline constexpr double kFallbackRangeNoiseM = 0.01;
 
+/// The range noise a scan is segmented with [m]: the one its sensor model states; when it states
+/// none, an estimate from this scan's data (range_noise.hpp); for a scan too small or too
+/// cluttered for an estimate, kFallbackRangeNoiseM.
+inline double RangeNoiseOf(const Scan& scan, std::vector<double>& scratch) {
+  if (scan.sensor.range_noise_m > 0.0) return scan.sensor.range_noise_m;
+  const double estimate = EstimateRangeNoise(scan, scratch);
+  return estimate > 0.0 ? estimate : kFallbackRangeNoiseM;
+}
+
 /// Converts scans to ScanPoints, keeping the trigonometric table of the last beam layout.
 class ScanPreprocessor {
  public:
@@ -81,13 +90,7 @@ class ScanPreprocessor {
     points_.num_beams = static_cast<int>(n);
     points_.dphi_rad = scan.sensor.angular_resolution_rad;
     if (points_.dphi_rad <= 0.0 && n > 1) points_.dphi_rad = std::abs(angles_[1] - angles_[0]);
-    points_.range_noise_m = scan.sensor.range_noise_m;
-    if (!(points_.range_noise_m > 0.0)) {
-      // Not stated by the log: estimated from this scan's data. A scan too small or too
-      // cluttered for an estimate (it returns 0) gets kFallbackRangeNoiseM, 1 cm.
-      points_.range_noise_m = EstimateRangeNoise(scan, scratch_);
-      if (!(points_.range_noise_m > 0.0)) points_.range_noise_m = kFallbackRangeNoiseM;
-    }
+    points_.range_noise_m = RangeNoiseOf(scan, scratch_);
     points_.invalid = CountInvalid(scan.status.data(), n);
     return points_;
   }

@@ -10,9 +10,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <vector>
 
 #include "navmap/scan/scan.hpp"
 #include "navmap/segmentation/params.hpp"
+#include "navmap/segmentation/scan_points.hpp"
 
 namespace navmap {
 
@@ -29,9 +31,11 @@ struct SurfaceBeams {
 
 /// Counts, over the valid beams of `scan`, those whose point continues the point of the valid
 /// beam before or after it (adjacent beams only, closer in angle than bound.lambda_rad) within
-/// bound.MaxGap at the nearer of the two ranges, with the scan's range noise. The bound is
+/// bound.MaxGap at the nearer of the two ranges, with the range noise the scan is segmented
+/// with (RangeNoiseOf; `scratch` is for its estimate when the scan states none). The bound is
 /// used even when `bound.enabled` is false (that flag is the segmenters' dropout rule).
-inline SurfaceBeams CountSurfaceBeams(const Scan& scan, const BreakpointParams& bound) {
+inline SurfaceBeams CountSurfaceBeams(const Scan& scan, const BreakpointParams& bound,
+                                      std::vector<double>& scratch) {
   SurfaceBeams out;
   const std::size_t n = std::min(scan.ranges_m.size(), std::min(scan.angles_rad.size(),
                                                                 scan.status.size()));
@@ -40,7 +44,8 @@ inline SurfaceBeams CountSurfaceBeams(const Scan& scan, const BreakpointParams& 
   // The bound's factor and cos(dphi) are worked out again only when the spacing changes by
   // more than its rounding (evenly spaced angles differ in their last bits from pair to pair).
   double dphi_last = -1.0, factor = 0.0, cos_dphi = 1.0;
-  const double offset_m = bound.MaxGap(0.0, 0.0, scan.sensor.range_noise_m);
+  const double noise_m = RangeNoiseOf(scan, scratch);
+  const double offset_m = bound.MaxGap(0.0, 0.0, noise_m);
   auto pair = [&](std::size_t i, bool& tested) {
     tested = false;
     if (i + 1 >= n || !scan.valid(i) || !scan.valid(i + 1)) return false;
@@ -49,7 +54,7 @@ inline SurfaceBeams CountSurfaceBeams(const Scan& scan, const BreakpointParams& 
     tested = true;
     if (std::abs(dphi - dphi_last) > 1e-9 * dphi) {
       dphi_last = dphi;
-      factor = bound.MaxGap(1.0, dphi, scan.sensor.range_noise_m) - offset_m;
+      factor = bound.MaxGap(1.0, dphi, noise_m) - offset_m;
       cos_dphi = std::cos(dphi);
     }
     const double ra = scan.ranges_m[i], rb = scan.ranges_m[i + 1];
@@ -70,6 +75,11 @@ inline SurfaceBeams CountSurfaceBeams(const Scan& scan, const BreakpointParams& 
     continues_before = continues_after;
   }
   return out;
+}
+/// The same with a scratch buffer of its own.
+inline SurfaceBeams CountSurfaceBeams(const Scan& scan, const BreakpointParams& bound) {
+  std::vector<double> scratch;
+  return CountSurfaceBeams(scan, bound, scratch);
 }
 
 }  // namespace navmap
