@@ -11,9 +11,10 @@
 // least-squares fit of their own valid beams meets with predicted errors within half the gates.
 // SegmenterAccuracy.Table prints both tables, one line per preset and extractor (ctest -V shows
 // it), with the metric's ceiling ("oracle": each wall portion fitted from exactly its own
-// beams), and the noise estimates against the truth; the other tests are the targets of the
-// accuracy issue, on the noise-aware expectation (under the fixed one the oracle itself stays
-// below the 2 cm and 5 cm targets), each on the presets it names.
+// beams), the presets beyond the issue's (test::GeneralisationPresets: no targets, how the
+// segmenters generalise), and the noise estimates against the truth; the other tests are the
+// targets of the accuracy issue, on the noise-aware expectation (under the fixed one the oracle
+// itself stays below the 2 cm and 5 cm targets), each on the presets it names.
 
 #include <gtest/gtest.h>
 
@@ -58,10 +59,12 @@ const test::PresetScans& Scans(const std::string& preset) {
   static std::map<std::string, test::PresetScans> cache;
   auto it = cache.find(preset);
   if (it != cache.end()) return it->second;
-  for (const test::AccuracyPreset& p : test::AccuracyPresets()) {
-    if (p.name != preset) continue;
-    return cache.emplace(preset, test::SimulatePreset(p, Worlds(p.scene), kPosesPerWorld))
-        .first->second;
+  for (const auto& presets : {test::AccuracyPresets(), test::GeneralisationPresets()}) {
+    for (const test::AccuracyPreset& p : presets) {
+      if (p.name != preset) continue;
+      return cache.emplace(preset, test::SimulatePreset(p, Worlds(p.scene), kPosesPerWorld))
+          .first->second;
+    }
   }
   ADD_FAILURE() << "no preset " << preset;
   static const test::PresetScans empty;
@@ -142,12 +145,24 @@ TEST(SegmenterAccuracy, Table) {
       }
     }
   }
+  std::printf("\nBeyond the presets (test::GeneralisationPresets, no targets), NOISE-AWARE\n");
+  std::printf("%-26s %-8s %6s %6s %6s\n", "preset", "alg", "prec", "recall", "F1");
+  for (const test::AccuracyPreset& p : test::GeneralisationPresets()) {
+    for (const std::string& e : Extractors()) {
+      const sim::LineMatchResult& r = Result(p.name, e, sim::Expectation::kNoiseAware);
+      std::printf("%-26s %-8s %6.3f %6.3f %6.3f\n", p.name.c_str(), e.c_str(), r.precision(),
+                  r.recall(), test::F1(r));
+      EXPECT_GT(r.true_positives, 0) << p.name << " " << e;
+    }
+  }
   std::printf("\nRange noise as estimated over each preset's scans (RangeNoiseEstimator)\n");
-  std::printf("%-22s %8s %9s %7s %19s %9s  %s\n", "preset", "true[mm]", "estim[mm]", "ratio",
+  std::printf("%-26s %8s %9s %7s %19s %9s  %s\n", "preset", "true[mm]", "estim[mm]", "ratio",
               "applied min-max[mm]", "no-sigma", "preset");
-  for (const test::AccuracyPreset& p : test::AccuracyPresets()) {
+  std::vector<test::AccuracyPreset> all = test::AccuracyPresets();
+  for (const test::AccuracyPreset& p : test::GeneralisationPresets()) all.push_back(p);
+  for (const test::AccuracyPreset& p : all) {  // true: the noise up to far_range_m
     const test::PresetScans& s = Scans(p.name);
-    std::printf("%-22s %8.2f %9.2f %7.3f %9.2f - %7.2f %6d/%zu  %s\n", p.name.c_str(),
+    std::printf("%-26s %8.2f %9.2f %7.3f %9.2f - %7.2f %6d/%zu  %s\n", p.name.c_str(),
                 1000.0 * p.true_sigma_m(), 1000.0 * s.estimated_sigma_m,
                 s.estimated_sigma_m / p.true_sigma_m(), 1000.0 * s.min_applied_sigma_m,
                 1000.0 * s.max_applied_sigma_m, s.scans_without_sigma, s.scans.size(),

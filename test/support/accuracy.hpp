@@ -100,6 +100,38 @@ inline std::vector<AccuracyPreset> AccuracyPresets() {
   return presets;
 }
 
+/// Presets beyond those of the accuracy issue, without targets: how the segmenters generalise
+/// to scanners, noise and scenes they were not designed on (printed by SegmenterAccuracy.Table,
+/// discussed in docs/benchmarks.md). Range noise of 0.5, 3 and 8 cm; a Hokuyo at 3 cm, and
+/// one with the UTM-30LX's own noise (1 cm to 10 m, 3 cm beyond); a SICK with 1 cm to 5 m and
+/// 3 cm beyond; 5 % and 10 % dropouts with mixed pixels; the sparse outdoor scene at 5 cm, seen
+/// by a SICK at 0.25 deg and by Hokuyos.
+inline std::vector<AccuracyPreset> GeneralisationPresets() {
+  std::vector<AccuracyPreset> presets = {
+      {"sick_0.5cm", SickLike(0.005), Scene::kIndoor, false},
+      {"sick_3cm", SickLike(0.03), Scene::kIndoor, false},
+      {"sick_8cm", SickLike(0.08), Scene::kIndoor, false},
+      {"hokuyo_3cm", HokuyoLike(0.03), Scene::kIndoor, false},
+      {"hokuyo_utm_noise", sim::HokuyoUtm30lx(), Scene::kIndoor, false},
+      {"sick_1cm_3cm_beyond_5m", SickLike(0.01), Scene::kIndoor, false},
+      {"sick_dropouts_5pc", SickLike(0.01), Scene::kIndoor, false},
+      {"hokuyo_2cm_dropouts_10pc", HokuyoLike(0.02), Scene::kIndoor, false},
+      {"outdoor_5cm", SickOutdoorLike(0.05), Scene::kOutdoor, false},
+      {"outdoor_sick_0.25deg", SickOutdoorLike(0.01), Scene::kOutdoor, false},
+      {"outdoor_hokuyo_2cm", HokuyoLike(0.02), Scene::kOutdoor, false},
+      {"outdoor_hokuyo_utm_noise", sim::HokuyoUtm30lx(), Scene::kOutdoor, false},
+  };
+  presets[5].sensor.far_range_m = 5.0;
+  presets[5].sensor.far_range_noise_m = 0.03;
+  presets[6].sensor.dropout_probability = 0.05;
+  presets[6].sensor.mixed_pixel_probability = 0.5;
+  presets[7].sensor.dropout_probability = 0.10;
+  presets[7].sensor.mixed_pixel_probability = 0.5;
+  presets[9].sensor.num_beams = 721;
+  presets[9].sensor.angle_increment_rad = kPi / 720.0;
+  return presets;
+}
+
 /// The indoor worlds: the three ready-made ones and `random_worlds` seeded random ones.
 inline std::vector<sim::World> AccuracyWorlds(int random_worlds) {
   std::vector<sim::World> worlds = {sim::RoomWithBoxesWorld(), sim::LShapedOfficeWorld(),

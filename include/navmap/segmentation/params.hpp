@@ -126,7 +126,7 @@ inline void BreakpointParams::Validate(const std::string& prefix,
 struct PostParams {
   int min_points = 5;              ///< fewer points: dropped (counted) [count], >= 2
   double min_length_m = 0.1;       ///< shorter segments: dropped (counted) [m], >= 0
-  bool trim_mixed_pixels = true;   ///< drop end points far off the line fitted to the others
+  bool trim_mixed_pixels = true;   ///< drop end points far off the line fitted to all the points
   double trim_sigmas = 3.0;        ///< an end point is a mixed pixel beyond this many range sigmas
                                    ///< (and beyond the segmenter's threshold) [1], > 0
 
@@ -143,7 +143,7 @@ struct params::Table<PostParams> {
       params::Number("min_length_m", &PostParams::min_length_m, "m", R::Ge(0),
                      "shorter segments are dropped (counted)"),
       params::Flag("trim_mixed_pixels", &PostParams::trim_mixed_pixels,
-                   "drop end points far off the line fitted to the others"),
+                   "drop end points far off the line fitted to all the points"),
       params::Number("trim_sigmas", &PostParams::trim_sigmas, "1", R::Gt(0),
                      "an end point is a mixed pixel beyond this many range sigmas"));
 };
