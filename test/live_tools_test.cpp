@@ -7,8 +7,6 @@
 
 #include <gtest/gtest.h>
 
-#include <algorithm>
-#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -16,8 +14,8 @@
 #include <string>
 
 #include "navmap/eval/trajectory.hpp"
-#include "navmap/geometry/angles.hpp"
 #include "support/live_tools.hpp"
+#include "support/scans.hpp"
 
 #if defined(NAVMAP_LIVE_BIN)  // the tools are built (NAVMAP_BUILD_APPS)
 namespace {
@@ -98,17 +96,11 @@ TEST(LiveTools, GarbageScansAreCountedAndNotMapped) {
     std::ofstream out(log);
     std::mt19937_64 rng(21);
     std::uniform_real_distribution<double> range(0.5, 20.0);
+    const navmap::Scan box = navmap::test::BoxScan();  // 3 m ahead, 2 m either side
     for (int k = 0; k < 40; ++k) {
-      std::string line = "FLASER 361";
+      std::string line = "FLASER " + std::to_string(box.size());
       char value[32];
-      for (int i = 0; i < 361; ++i) {
-        // A box 3 m ahead and 2 m either side, as test/support/scans.hpp's BoxScan.
-        const double a = -navmap::kPi / 2 + i * navmap::kPi / 360;
-        const double c = std::cos(a), s = std::sin(a);
-        double r = 1e9;
-        if (c > 1e-12) r = std::min(r, 3.0 / c);
-        if (s > 1e-12) r = std::min(r, 2.0 / s);
-        if (s < -1e-12) r = std::min(r, -2.0 / s);
+      for (const double r : box.ranges_m) {
         std::snprintf(value, sizeof value, " %.3f", k % 10 == 5 ? range(rng) : r);
         line += value;
       }

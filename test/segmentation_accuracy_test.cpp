@@ -59,12 +59,10 @@ const test::PresetScans& Scans(const std::string& preset) {
   static std::map<std::string, test::PresetScans> cache;
   auto it = cache.find(preset);
   if (it != cache.end()) return it->second;
-  for (const auto& presets : {test::AccuracyPresets(), test::GeneralisationPresets()}) {
-    for (const test::AccuracyPreset& p : presets) {
-      if (p.name != preset) continue;
-      return cache.emplace(preset, test::SimulatePreset(p, Worlds(p.scene), kPosesPerWorld))
-          .first->second;
-    }
+  for (const test::AccuracyPreset& p : test::AllAccuracyPresets()) {
+    if (p.name != preset) continue;
+    return cache.emplace(preset, test::SimulatePreset(p, Worlds(p.scene), kPosesPerWorld))
+        .first->second;
   }
   ADD_FAILURE() << "no preset " << preset;
   static const test::PresetScans empty;
@@ -158,9 +156,7 @@ TEST(SegmenterAccuracy, Table) {
   std::printf("\nRange noise as estimated over each preset's scans (RangeNoiseEstimator)\n");
   std::printf("%-26s %8s %9s %7s %19s %9s  %s\n", "preset", "true[mm]", "estim[mm]", "ratio",
               "applied min-max[mm]", "no-sigma", "preset");
-  std::vector<test::AccuracyPreset> all = test::AccuracyPresets();
-  for (const test::AccuracyPreset& p : test::GeneralisationPresets()) all.push_back(p);
-  for (const test::AccuracyPreset& p : all) {  // true: the noise up to far_range_m
+  for (const test::AccuracyPreset& p : test::AllAccuracyPresets()) {  // true: up to far_range_m
     const test::PresetScans& s = Scans(p.name);
     std::printf("%-26s %8.2f %9.2f %7.3f %9.2f - %7.2f %6d/%zu  %s\n", p.name.c_str(),
                 1000.0 * p.true_sigma_m(), 1000.0 * s.estimated_sigma_m,

@@ -132,6 +132,13 @@ inline std::vector<AccuracyPreset> GeneralisationPresets() {
   return presets;
 }
 
+/// AccuracyPresets() followed by GeneralisationPresets().
+inline std::vector<AccuracyPreset> AllAccuracyPresets() {
+  std::vector<AccuracyPreset> all = AccuracyPresets();
+  for (AccuracyPreset& p : GeneralisationPresets()) all.push_back(std::move(p));
+  return all;
+}
+
 /// The indoor worlds: the three ready-made ones and `random_worlds` seeded random ones.
 inline std::vector<sim::World> AccuracyWorlds(int random_worlds) {
   std::vector<sim::World> worlds = {sim::RoomWithBoxesWorld(), sim::LShapedOfficeWorld(),
