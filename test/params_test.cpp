@@ -176,6 +176,7 @@ TEST(ConfigOptional, NumbersReadAutoOrANumber) {
   EXPECT_FALSE(o.min_range_m);
   EXPECT_EQ(keys.Print(),
             "sensor.max_range_m = 30\nsensor.min_range_m = auto\nsensor.range_noise_m = auto\n"
+            "sensor.range_noise_per_m = auto\n"
             "sensor.fov_rad = auto\n");
   EXPECT_EQ(keys.Set("sensor.max_range_m", "auto"), "");
   EXPECT_FALSE(o.max_range_m);

@@ -154,15 +154,15 @@ TEST(SegmenterAccuracy, Table) {
     }
   }
   std::printf("\nRange noise as estimated over each preset's scans (RangeNoiseEstimator)\n");
-  std::printf("%-26s %8s %9s %7s %19s %9s  %s\n", "preset", "true[mm]", "estim[mm]", "ratio",
-              "applied min-max[mm]", "no-sigma", "preset");
+  std::printf("%-26s %8s %9s %7s %19s %9s %12s  %s\n", "preset", "true[mm]", "estim[mm]", "ratio",
+              "applied min-max[mm]", "no-sigma", "growth[mm/m]", "preset");
   for (const test::AccuracyPreset& p : test::AllAccuracyPresets()) {  // true: up to far_range_m
     const test::PresetScans& s = Scans(p.name);
-    std::printf("%-26s %8.2f %9.2f %7.3f %9.2f - %7.2f %6d/%zu  %s\n", p.name.c_str(),
+    std::printf("%-26s %8.2f %9.2f %7.3f %9.2f - %7.2f %6d/%zu %12.3f  %s\n", p.name.c_str(),
                 1000.0 * p.true_sigma_m(), 1000.0 * s.estimated_sigma_m,
                 s.estimated_sigma_m / p.true_sigma_m(), 1000.0 * s.min_applied_sigma_m,
                 1000.0 * s.max_applied_sigma_m, s.scans_without_sigma, s.scans.size(),
-                Describe(p).c_str());
+                1000.0 * s.estimated_per_m, Describe(p).c_str());
   }
 }
 

@@ -73,6 +73,36 @@ TEST(Segmenters, SefBreaksOnlyAtRangeJumps) {
   EXPECT_EQ(r.segments[1].last_beam, 190);
 }
 
+TEST(Segmenters, AKnownNoiseGrowthCapsTheThresholdsGrowth) {
+  const RangeThreshold t{0.03, 0.005, 3.0};
+  const auto per = [&t](double g) { return ScanThreshold::For(t, 0.01, g).per_range; };
+  EXPECT_EQ(per(-1.0), 0.005);  // not known: the paper's growth
+  EXPECT_EQ(per(0.0), 0.0);     // the noise does not grow
+  EXPECT_DOUBLE_EQ(per(0.001), 0.003);
+  EXPECT_EQ(per(0.01), 0.005);  // never more than per_range
+  const ScanThreshold s = ScanThreshold::For(t, 0.01, 0.0);
+  EXPECT_DOUBLE_EQ(s.At(20.0), 0.03);
+  EXPECT_DOUBLE_EQ(ScanThreshold::For(t, 0.01).At(20.0), t.At(20.0, 0.01));
+  // The paper's fixed tests (no noise floor) keep their growth.
+  const RangeThreshold fixed{0.03, 0.005, 0.0};
+  EXPECT_EQ(ScanThreshold::For(fixed, 0.01, 0.0).per_range, 0.005);
+}
+
+TEST(RangeNoise, GrowthCountsOnlyBandsBeyondTheirSamplingError) {
+  RangeNoiseBandStats bands[kRangeNoiseBands];
+  bands[0] = {0.010, 1.0, 4000};
+  bands[3] = {0.0102, 12.0, 4000};  // 4 % in variance: within 4.5 sqrt(2 / 4000) = 10 %
+  EXPECT_EQ(RangeNoiseGrowth(0.01, bands), 0.0);
+  bands[4] = {0.03, 20.0, 300};     // clearly beyond
+  EXPECT_NEAR(RangeNoiseGrowth(0.01, bands), std::sqrt(0.03 * 0.03 - 0.01 * 0.01) / 20.0, 1e-12);
+  bands[4].triples = 1;             // too few to tell
+  EXPECT_EQ(RangeNoiseGrowth(0.01, bands), 0.0);
+  EXPECT_EQ(RangeNoiseBand(1.9), 0);
+  EXPECT_EQ(RangeNoiseBand(2.0), 1);
+  EXPECT_EQ(RangeNoiseBand(40.0), 5);
+  EXPECT_EQ(RangeNoiseBand(1e6), kRangeNoiseBands - 1);
+}
+
 TEST(Segmenters, SefThresholdGrowsWithRange) {
   // Successive ranges differing by 30 cm at 1 m break, at 20 m they do not (T = 0.1 + 0.03 r).
   SensorModel sm;

@@ -30,6 +30,8 @@ namespace fs = std::filesystem;
 /// How a generated log writes its readings.
 struct LogSpec {
   double sigma_m = 0.01;             ///< range noise of the readings
+  double far_range_m = 1e9;          ///< beyond this range the noise is far_sigma_m
+  double far_sigma_m = -1.0;         ///< < 0: sigma_m
   double dropout_probability = 0.03; ///< beams written as the code
   std::string code = "81.91";        ///< the no-return code, as written
   double max_echo_m = 1e9;           ///< echoes beyond are written as the code too
@@ -54,6 +56,8 @@ class SensorResolverTest : public ::testing::Test {
   std::string Write(const std::string& name, const LogSpec& spec, const sim::World& world) {
     sim::SimSensorParams sensor = sim::SickPls();
     sensor.range_noise_m = sensor.far_range_noise_m = spec.sigma_m;
+    if (spec.far_sigma_m >= 0.0) sensor.far_range_noise_m = spec.far_sigma_m;
+    sensor.far_range_m = spec.far_range_m;
     sensor.max_range_m = 80.0;
     const sim::Simulator simulator(sensor);
     const auto poses = sim::SampleFreePoses(world, spec.scans, spec.seed);
@@ -222,23 +226,53 @@ TEST_F(SensorResolverTest, TheRangeNoiseIsEstimatedWhenTheLogDoesNotStateIt) {
   }
 }
 
+TEST_F(SensorResolverTest, TheRangeNoiseGrowthIsEstimatedFromTheData) {
+  // IEPF's and LT's thresholds grow by min(per_range, 3 g) per metre (ScanThreshold); the
+  // paper's per_range is 0.005. Noise that does not grow must lower that growth well below it;
+  // noise of 1 cm to 5 m and 3 cm beyond must keep it.
+  constexpr double kPaperGrowth = 0.005;
+  for (const double sigma : {0.01, 0.03}) {
+    LogSpec spec;
+    spec.sigma_m = sigma;
+    const Read r = ReadAll(Write("constant.log", spec, sim::LShapedOfficeWorld()));
+    SCOPED_TRACE("sigma " + std::to_string(sigma));
+    EXPECT_EQ(r.report.range_noise_per_m_source, ValueSource::kInferred);
+    EXPECT_GE(r.report.range_noise_per_m, 0.0);
+    EXPECT_LT(3.0 * r.report.range_noise_per_m, 0.5 * kPaperGrowth);
+    EXPECT_DOUBLE_EQ(r.scans.back().sensor.range_noise_per_m, r.report.range_noise_per_m);
+  }
+  LogSpec step;
+  step.sigma_m = 0.01;
+  step.far_range_m = 5.0;
+  step.far_sigma_m = 0.03;
+  step.scans = 120;
+  const Read r = ReadAll(Write("step.log", step, sim::LShapedOfficeWorld()));
+  EXPECT_EQ(r.report.range_noise_per_m_source, ValueSource::kInferred);
+  EXPECT_GE(3.0 * r.report.range_noise_per_m, kPaperGrowth);
+  // The model max(sigma, g r) reaches the far noise by 15 m.
+  EXPECT_GE(r.report.range_noise_per_m * 15.0, 0.03);
+}
+
 TEST_F(SensorResolverTest, TheUsersValuesWin) {
   LogSpec spec;
   ReaderOptions options;
   options.sensor.max_range_m = 10.0;
   options.sensor.min_range_m = 0.5;
   options.sensor.range_noise_m = 0.02;
+  options.sensor.range_noise_per_m = 0.002;
   options.sensor.fov_rad = 3.14159265358979323846;  // the CARMEN default, given explicitly
   options.sensor.T_robot_sensor = Pose2(0.3, 0.0, 0.0);
   const Read r = ReadAll(Write("flags.log", spec, sim::LShapedOfficeWorld()), options);
   EXPECT_EQ(r.report.max_range_source, ValueSource::kFlag);
   EXPECT_EQ(r.report.min_range_source, ValueSource::kFlag);
   EXPECT_EQ(r.report.range_noise_source, ValueSource::kFlag);
+  EXPECT_EQ(r.report.range_noise_per_m_source, ValueSource::kFlag);
   EXPECT_EQ(r.report.fov_source, ValueSource::kFlag);
   EXPECT_EQ(r.report.sensor_pose_source, ValueSource::kFlag);
   for (const Scan& s : r.scans) {
     EXPECT_DOUBLE_EQ(s.sensor.max_range_m, 10.0);
     EXPECT_DOUBLE_EQ(s.sensor.range_noise_m, 0.02);
+    EXPECT_DOUBLE_EQ(s.sensor.range_noise_per_m, 0.002);
     EXPECT_DOUBLE_EQ(s.T_robot_sensor.x(), 0.3);
     for (std::size_t i = 0; i < s.size(); ++i) {
       if (s.valid(i)) {

@@ -1,6 +1,6 @@
 #pragma once
 // The sensor-model flags shared by the tools (--max-range-m, --min-range-m, --range-noise-m,
-// --sensor-pose, --fov-deg), and the summary of the sensor model a reader used: each value and
+// --range-noise-per-m, --sensor-pose, --fov-deg), and the summary of the sensor model a reader used: each value and
 // where it came from (the log, the data, a flag or the default).
 
 #include <cmath>
@@ -40,6 +40,8 @@ inline const char* SensorFlagsUsage() {
          "                    data contradicts it, or the no-return code found in the data)\n"
          "  --min-range-m M   readings below are invalid (default: the log's, else 0)\n"
          "  --range-noise-m S 1-sigma range noise (default: the log's, else estimated from the scans)\n"
+         "  --range-noise-per-m G  its growth per metre of range (default: estimated from the\n"
+         "                    scans); IEPF's and LT's thresholds grow by at most 3 G per metre\n"
          "  --sensor-pose X,Y,YAW  mounting of the scanner on the robot [m, m, rad]\n"
          "  --fov-deg F       field of view of FLASER/RLASER scans (default 180)\n";
 }
@@ -53,6 +55,8 @@ inline bool TakeSensorFlag(ArgParser& args, navmap::io::SensorOverrides& o) {
     o.min_range_m = args.Number();
   } else if (a == "--range-noise-m") {
     o.range_noise_m = args.Number();
+  } else if (a == "--range-noise-per-m") {
+    o.range_noise_per_m = args.Number();
   } else if (a == "--fov-deg") {
     o.fov_rad = args.Number() / kDegPerRad;
   } else if (a == "--sensor-pose") {
@@ -108,6 +112,12 @@ inline void PrintSensorReport(FILE* f, const navmap::io::SensorReport& s) {
   if (s.range_noise_source == ValueSource::kInferred) {
     noise += ", from " + std::to_string(s.range_noise_scans) + " scans";
   }
+  // How the noise grows with range: 0 drops the segmenters' assumed range growth.
+  if (s.range_noise_per_m > 0.0) {
+    noise += ", growing " + ValueText(s.range_noise_per_m, "m per m", s.range_noise_per_m_source);
+  } else if (s.range_noise_per_m == 0.0) {
+    noise += ", not growing with range (" + std::string(ToString(s.range_noise_per_m_source)) + ")";
+  }
   std::fprintf(f, "sensor: max range %s, min range %s, range noise %s, fov %s, pose %.3g,%.3g,%.3g (%s)\n",
                ValueText(s.max_range_m, "m", s.max_range_source).c_str(),
                ValueText(s.min_range_m, "m", s.min_range_source).c_str(), noise.c_str(),
@@ -154,6 +164,9 @@ inline std::string SensorReportJson(const navmap::io::SensorReport& s) {
          ", \"min_range_m\": " + value(s.min_range_m, s.min_range_source) +
          ", \"range_noise_m\": " + value(s.range_noise_m, s.range_noise_source) +
          ", \"range_noise_scans\": " + std::to_string(s.range_noise_scans) +
+         ", \"range_noise_per_m\": " +
+         value(s.range_noise_per_m >= 0.0 ? s.range_noise_per_m : std::nan(""),
+               s.range_noise_per_m_source) +
          ", \"fov_deg\": " + value(s.fov_rad * kDegPerRad, s.fov_source) +
          ", \"sensor_pose\": {\"value\": [" + JsonNumber(s.T_robot_sensor.x()) + ", " +
          JsonNumber(s.T_robot_sensor.y()) + ", " + JsonNumber(s.T_robot_sensor.theta()) +

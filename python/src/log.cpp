@@ -122,6 +122,10 @@ void BindReports(py::module_& m) {
       .def_readonly("range_noise_m", &R::range_noise_m)
       .def_property_readonly("range_noise_source", source(&R::range_noise_source))
       .def_readonly("range_noise_scans", &R::range_noise_scans)
+      .def_readonly("range_noise_per_m", &R::range_noise_per_m,
+                    "growth of the range noise per metre of range; 0: none (the segmenters "
+                    "then drop their assumed range growth); < 0: not known")
+      .def_property_readonly("range_noise_per_m_source", source(&R::range_noise_per_m_source))
       .def_readonly("fov_rad", &R::fov_rad)
       .def_property_readonly("fov_source", source(&R::fov_source))
       .def_readonly("T_robot_sensor", &R::T_robot_sensor)

@@ -286,7 +286,11 @@ class ResolvedReader final : public LogReader {
         scan.status[i] = ClassifyBeam(scan.ranges_m[i], m);
       }
     }
-    if (!o.range_noise_m && !(m.range_noise_m > 0.0)) noise_.Add(scan);  // not stated
+    // The noise, or its growth with range, not stated: estimated from the data.
+    if ((!o.range_noise_m && !(m.range_noise_m > 0.0)) ||
+        (!o.range_noise_per_m && m.range_noise_per_m < 0.0)) {
+      noise_.Add(scan);
+    }
   }
 
   // Returns whether the stated limit was dropped.
@@ -343,6 +347,18 @@ class ResolvedReader final : public LogReader {
       report_.range_noise_source = ValueSource::kDefault;
     }
     report_.range_noise_m = m.range_noise_m;
+    if (o.range_noise_per_m) {
+      m.range_noise_per_m = *o.range_noise_per_m;
+      report_.range_noise_per_m_source = ValueSource::kFlag;
+    } else if (m.range_noise_per_m >= 0.0) {
+      report_.range_noise_per_m_source = ValueSource::kLog;
+    } else if (noise_.estimate_per_m() >= 0.0) {
+      m.range_noise_per_m = noise_.estimate_per_m();
+      report_.range_noise_per_m_source = ValueSource::kInferred;
+    } else {
+      report_.range_noise_per_m_source = ValueSource::kDefault;
+    }
+    report_.range_noise_per_m = m.range_noise_per_m;
   }
 
   void CountNoReturn(const Scan& scan) {

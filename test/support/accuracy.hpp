@@ -185,6 +185,7 @@ struct PresetScans {
   AccuracyPreset preset;
   std::vector<sim::SimulatedScan> scans;  ///< scan.sensor as the log states it, sigma estimated
   double estimated_sigma_m = 0.0;  ///< the estimator's value after the last scan (0: none)
+  double estimated_per_m = -1.0;   ///< its growth with range after the last scan (< 0: none)
   double min_applied_sigma_m = std::numeric_limits<double>::infinity();  ///< over the scans
   double max_applied_sigma_m = 0.0;                                       ///< that got one
   int scans_without_sigma = 0;  ///< scans without an estimate (the default noise used)
@@ -229,6 +230,7 @@ inline PresetScans SimulatePreset(const AccuracyPreset& preset,
     }
   }
   out.estimated_sigma_m = reader->sensor_report().range_noise_m;
+  out.estimated_per_m = reader->sensor_report().range_noise_per_m;
   out.no_return_code_m = reader->sensor_report().no_return_code_m;
   return out;
 }

@@ -33,6 +33,7 @@ struct SensorOverrides {
   std::optional<double> max_range_m;    ///< readings at or above are "no return", > min
   std::optional<double> min_range_m;    ///< readings below are invalid, >= 0
   std::optional<double> range_noise_m;  ///< 1-sigma range noise, > 0
+  std::optional<double> range_noise_per_m;  ///< its growth with range [m/m], >= 0
   std::optional<double> fov_rad;        ///< field of view of FLASER/RLASER scans, (0, 2 pi]
   std::optional<Pose2> T_robot_sensor;  ///< mounting of the sensor on the robot
 
@@ -57,6 +58,8 @@ struct params::Table<io::SensorOverrides> {
                              R::Ge(0).Lt(limits::kMaxRangeM), "readings below are invalid"),
       params::OptionalNumber("range_noise_m", &O::range_noise_m, "m",
                              R::Ge(kMinRangeNoiseM).Le(kMaxRangeNoiseM), "1-sigma range noise"),
+      params::OptionalNumber("range_noise_per_m", &O::range_noise_per_m, "m/m", R::Ge(0).Le(1),
+                             "growth of the range noise per metre of range"),
       params::OptionalNumber("fov_rad", &O::fov_rad, "rad",
                              R::Gt(0).Le(2 * kPi, "2 pi"),
                              "field of view of FLASER/RLASER scans"));
@@ -124,6 +127,9 @@ struct SensorReport {
   double range_noise_m = 0.0;  ///< the latest value used (an estimate is refined scan by scan)
   ValueSource range_noise_source = ValueSource::kDefault;
   long range_noise_scans = 0;  ///< scans the estimate rests on (kInferred)
+  /// How the range noise grows with range (SensorModel::range_noise_per_m); < 0: not known.
+  double range_noise_per_m = -1.0;
+  ValueSource range_noise_per_m_source = ValueSource::kDefault;
   double fov_rad = 0.0;        ///< field of view of the latest scan
   ValueSource fov_source = ValueSource::kDefault;
   Pose2 T_robot_sensor;        ///< of the latest scan

@@ -22,6 +22,7 @@
 #include <cmath>
 #include <cstddef>
 #include <vector>
+#include <utility>
 
 #include "navmap/scan/scan.hpp"
 
@@ -54,8 +55,9 @@ inline double RayChordRange(const Eigen::Vector2d& u, const Eigen::Vector2d& a,
 }  // namespace detail
 
 /// Prediction residuals r_i - r̂_i of the valid, smooth triples of one scan (see the file
-/// comment), appended to `out`.
-inline void RangeNoiseResiduals(const Scan& scan, std::vector<double>& out) {
+/// comment), appended to `out`; with `ranges`, r_i of each is appended to it.
+inline void RangeNoiseResiduals(const Scan& scan, std::vector<double>& out,
+                                std::vector<double>* ranges = nullptr) {
   const std::size_t n = scan.size();
   if (n < 3) return;
   constexpr double kMaxGapFactor = 4.0;  // gaps beyond 4 beam spacings of a head-on wall
@@ -80,9 +82,27 @@ inline void RangeNoiseResiduals(const Scan& scan, std::vector<double>& out) {
     const Eigen::Vector2d d = (b - a) / chord;
     if (std::abs(u.x() * d.y() - u.y() * d.x()) < kMinSine) continue;  // grazing
     const double predicted = detail::RayChordRange(u, a, b);
-    if (std::isfinite(predicted)) out.push_back(r1 - predicted);
+    if (!std::isfinite(predicted)) continue;
+    out.push_back(r1 - predicted);
+    if (ranges != nullptr) ranges->push_back(r1);
   }
 }
+
+namespace detail {
+/// σ from prediction residuals e (reordered, squared in place): the trimmed mean of squares of
+/// the file comment.
+inline double TrimmedSigma(std::vector<double>& e) {
+  for (double& x : e) x = x * x;
+  // E[x^2 | |x| < z] for x ~ N(0, 1) and z its 75 % quantile of |x| (1.1503): 1 - 2 z phi(z) / 0.75.
+  constexpr double kTrimmedShare = 0.75, kTrimmedMeanSquare = 0.3684;
+  const auto kept = static_cast<std::ptrdiff_t>(kTrimmedShare * static_cast<double>(e.size()));
+  if (kept < 1) return 0.0;
+  std::nth_element(e.begin(), e.begin() + kept, e.end());
+  double sum = 0.0;
+  for (auto it = e.begin(); it != e.begin() + kept; ++it) sum += *it;
+  return std::sqrt(sum / static_cast<double>(kept) / kTrimmedMeanSquare / 1.5);
+}
+}  // namespace detail
 
 /// The range noise σ of one scan from its smooth triples, or 0 when it has fewer than
 /// `min_triples` of them (no estimate).
@@ -91,16 +111,40 @@ inline double EstimateRangeNoise(const Scan& scan, std::vector<double>& scratch,
   scratch.clear();
   RangeNoiseResiduals(scan, scratch);
   if (scratch.size() < min_triples) return 0.0;
-  for (double& e : scratch) e = e * e;
-  // E[x^2 | |x| < z] for x ~ N(0, 1) and z its 75 % quantile of |x| (1.1503): 1 - 2 z phi(z) / 0.75.
-  constexpr double kTrimmedShare = 0.75, kTrimmedMeanSquare = 0.3684;
-  const auto kept = static_cast<std::ptrdiff_t>(kTrimmedShare * static_cast<double>(scratch.size()));
-  std::nth_element(scratch.begin(), scratch.begin() + kept, scratch.end());
-  double sum = 0.0;
-  for (auto it = scratch.begin(); it != scratch.begin() + kept; ++it) sum += *it;
-  const double mean_square = sum / static_cast<double>(kept);
-  const double sigma = std::sqrt(mean_square / kTrimmedMeanSquare / 1.5);
-  return std::clamp(sigma, kMinRangeNoiseM, kMaxRangeNoiseM);
+  return std::clamp(detail::TrimmedSigma(scratch), kMinRangeNoiseM, kMaxRangeNoiseM);
+}
+
+/// Range bands for the noise's growth: [0, 2), [2, 4), [4, 8), [8, 16), [16, 32), [32, inf) m.
+inline constexpr int kRangeNoiseBands = 6;
+inline int RangeNoiseBand(double range_m) {
+  int b = 0;
+  for (double edge = 2.0; b + 1 < kRangeNoiseBands && range_m >= edge; edge *= 2.0) ++b;
+  return b;
+}
+
+/// The noise of one range band of a scan (or of a log).
+struct RangeNoiseBandStats {
+  double sigma_m = 0.0;     ///< trimmed σ of the band's triples; 0: too few
+  double mean_range_m = 0.0;
+  long triples = 0;
+};
+
+/// The least growth g of σ(r) = max(σ, g r) that covers every band whose noise exceeds σ beyond
+/// its estimate's sampling error: g = max over those bands of sqrt(σ_b² - σ²) / r_b. The
+/// trimmed mean of squares of N normal residuals has a relative standard error of about
+/// 1.5 sqrt(2 / N); a band counts when σ_b² > σ² (1 + 3 · 1.5 sqrt(2 / N_b)). Noise that does
+/// not grow with range then gives 0, and a step in the noise (1 cm to 10 m, 3 cm beyond)
+/// a growth that reaches it at the band's mean range.
+inline double RangeNoiseGrowth(double sigma_m, const RangeNoiseBandStats* bands) {
+  double growth = 0.0;
+  for (int b = 0; b < kRangeNoiseBands; ++b) {
+    const RangeNoiseBandStats& s = bands[b];
+    if (s.sigma_m <= 0.0 || s.triples < 2 || s.mean_range_m <= 0.0) continue;
+    const double excess = s.sigma_m * s.sigma_m - sigma_m * sigma_m;
+    const double error = 4.5 * std::sqrt(2.0 / static_cast<double>(s.triples));
+    if (excess > error * sigma_m * sigma_m) growth = std::max(growth, std::sqrt(excess) / s.mean_range_m);
+  }
+  return growth;
 }
 
 inline double EstimateRangeNoise(const Scan& scan) {
@@ -110,29 +154,85 @@ inline double EstimateRangeNoise(const Scan& scan) {
 
 /// The range noise of a log, refined scan by scan: the median of the per-scan estimates so far
 /// (the last `window` of them). Add() takes a scan; estimate() is 0 until one scan gave one.
+/// The growth with range pools each band's residuals over the log (the latest
+/// kPooledResiduals of them): a band's σ is the trimmed σ of its pooled residuals (a scan alone
+/// holds too few far triples for an unbiased trimmed σ: ten normal residuals read about 25 %
+/// high), and the growth is RangeNoiseGrowth of the bands of at least kMinPooledResiduals
+/// against the log's σ, worked out on the first scan and every kGrowthEvery scans.
 class RangeNoiseEstimator {
  public:
+  static constexpr std::size_t kPooledResiduals = 4096, kMinPooledResiduals = 200;
+
   explicit RangeNoiseEstimator(std::size_t window = 500) : window_(std::max<std::size_t>(1, window)) {}
 
   /// Adds the scan's own estimate (if it has one); returns it, or 0.
   double Add(const Scan& scan) {
-    const double s = EstimateRangeNoise(scan, scratch_);
-    if (s <= 0.0) return 0.0;
-    if (per_scan_.size() == window_) per_scan_.erase(per_scan_.begin());
-    per_scan_.push_back(s);
-    sorted_ = per_scan_;
-    estimate_ = detail::MedianOf(sorted_);
-    return s;
+    scratch_.clear();
+    ranges_.clear();
+    RangeNoiseResiduals(scan, scratch_, &ranges_);
+    for (std::size_t i = 0; i < scratch_.size(); ++i) {
+      bands_[RangeNoiseBand(ranges_[i])].Add(scratch_[i], ranges_[i]);
+    }
+    if (scratch_.size() < kMinTriples) return 0.0;
+    const double sigma = std::clamp(detail::TrimmedSigma(scratch_), kMinRangeNoiseM, kMaxRangeNoiseM);
+    estimate_ = Push(per_scan_, sigma);
+    // The pools change slowly: their trimmed σ is worked out every kGrowthEvery scans.
+    if (added_++ % kGrowthEvery == 0) UpdateGrowth();
+    return sigma;
   }
   /// The current estimate [m], 0 before any scan gave one.
   [[nodiscard]] double estimate() const { return estimate_; }
+  /// The current estimate of the noise's growth with range [m/m], < 0 before any scan gave one.
+  [[nodiscard]] double estimate_per_m() const { return estimate_per_m_; }
   /// Scans that gave an estimate (at most the window).
   [[nodiscard]] std::size_t scans() const { return per_scan_.size(); }
 
  private:
+  static constexpr std::size_t kMinTriples = 20;  // as EstimateRangeNoise
+  static constexpr std::size_t kGrowthEvery = 16;
+
+  void UpdateGrowth() {
+    RangeNoiseBandStats pooled[kRangeNoiseBands];
+    for (int b = 0; b < kRangeNoiseBands; ++b) {
+      const Band& band = bands_[b];
+      if (band.residual.size() < kMinPooledResiduals) continue;
+      sorted_ = band.residual;
+      pooled[b] = {detail::TrimmedSigma(sorted_), band.range_sum / static_cast<double>(band.range.size()),
+                   static_cast<long>(band.residual.size())};
+    }
+    estimate_per_m_ = RangeNoiseGrowth(estimate_, pooled);
+  }
+
+  struct Band {  // the latest kPooledResiduals residuals of a band, and their ranges
+    std::vector<double> residual, range;
+    std::size_t next = 0;
+    double range_sum = 0.0;
+    void Add(double e, double r) {
+      if (residual.size() < kPooledResiduals) {
+        residual.push_back(e);
+        range.push_back(r);
+      } else {
+        range_sum -= range[next];
+        residual[next] = e;
+        range[next] = r;
+        next = (next + 1) % kPooledResiduals;
+      }
+      range_sum += r;
+    }
+  };
+  // Appends v to the window `values`; returns the window's median.
+  double Push(std::vector<double>& values, double v) {
+    if (values.size() == window_) values.erase(values.begin());
+    values.push_back(v);
+    sorted_ = values;
+    return detail::MedianOf(sorted_);
+  }
+
   std::size_t window_;
-  std::vector<double> per_scan_, sorted_, scratch_;
-  double estimate_ = 0.0;
+  std::vector<double> per_scan_, sorted_, scratch_, ranges_;
+  Band bands_[kRangeNoiseBands];
+  double estimate_ = 0.0, estimate_per_m_ = -1.0;
+  std::size_t added_ = 0;
 };
 
 }  // namespace navmap

@@ -99,8 +99,10 @@ class IepfSegmenter {
     const std::size_t n = pts.range_m.size();
     inv_split_.resize(n);
     merge_.resize(n);
-    const ScanThreshold split = ScanThreshold::For(params_.distance, pts.range_noise_m);
-    const ScanThreshold merge = ScanThreshold::For(params_.merge_distance, pts.range_noise_m);
+    const ScanThreshold split =
+        ScanThreshold::For(params_.distance, pts.range_noise_m, pts.range_noise_per_m);
+    const ScanThreshold merge =
+        ScanThreshold::For(params_.merge_distance, pts.range_noise_m, pts.range_noise_per_m);
     const double* r = pts.range_m.data();
     double* inv_split = inv_split_.data();
     double* merge_m = merge_.data();

@@ -87,7 +87,7 @@ class LtRule {
 
   void Prepare(const ScanPoints& pts) {
     gap_.Update(p_.breakpoint, pts.dphi_rad, pts.range_noise_m);
-    distance_ = ScanThreshold::For(p_.distance, pts.range_noise_m);
+    distance_ = ScanThreshold::For(p_.distance, pts.range_noise_m, pts.range_noise_per_m);
     GrowScale(static_cast<long>(pts.size()) + 1);
   }
   void Start(const ScanPoints& pts, int j) { sums_.Start(pts.xy[static_cast<std::size_t>(j)]); }

@@ -40,9 +40,12 @@ inline double ChiSquareQuantile(double k, double alpha) {
 /// A threshold that grows linearly with the range of the point (the paper's improvement),
 /// never below a multiple of the sensor's range noise sigma:
 /// T(r) = max(base_m + per_range * r, noise_sigmas * sigma).
+/// Where the sensor's noise is known to grow less with range (SensorModel::range_noise_per_m,
+/// measured from the data by the readers), the growth is lowered to it: see ScanThreshold.
 struct RangeThreshold {
   double base_m = 0.05;       ///< threshold at range 0 [m], > 0
-  double per_range = 0.0;     ///< growth per metre of range [m/m], >= 0
+  double per_range = 0.0;     ///< growth per metre of range [m/m], >= 0 (IEPF's and LT's
+                              ///< distance: the most assumed, see ScanThreshold)
   double noise_sigmas = 3.0;  ///< floor, in range-noise sigmas of the scan's sensor [1], >= 0
 
   [[nodiscard]] double At(double range_m, double range_noise_m) const {
@@ -70,16 +73,27 @@ inline void RangeThreshold::Validate(const std::string& prefix, std::vector<Viol
 }
 
 /// A RangeThreshold with the noise floor of one scan's sensor worked out once, for the per-beam
-/// loops: At(r) equals RangeThreshold::At(r, sigma) exactly.
+/// loops. Read as a 3-sigma bound (iepf.hpp), the paper's growth per_range stands for range
+/// noise that grows with range. Where the sensor model knows how its noise grows
+/// (SensorModel::range_noise_per_m = g >= 0, measured from the data by the readers), the
+/// threshold grows by at most noise_sigmas * g: T(r) = max(base_m + min(per_range,
+/// noise_sigmas g) r, noise_sigmas sigma). per_range stays the most growth assumed: the
+/// measured g includes the geometry of far, sparsely sampled surfaces, so it can only lower it.
+/// Without a known growth, or without a noise floor (noise_sigmas = 0, the paper's fixed
+/// tests), At(r) equals RangeThreshold::At(r, sigma) exactly.
 struct ScanThreshold {
   double base_m = 0.05;
   double per_range = 0.0;
   double floor_m = 0.0;  ///< noise_sigmas * sigma
 
-  static ScanThreshold For(const RangeThreshold& t, double range_noise_m) {
-    return {t.base_m, t.per_range, t.noise_sigmas * range_noise_m};
+  static ScanThreshold For(const RangeThreshold& t, double range_noise_m,
+                           double range_noise_per_m = -1.0) {
+    const double per = range_noise_per_m >= 0.0 && t.noise_sigmas > 0.0
+                           ? std::min(t.per_range, t.noise_sigmas * range_noise_per_m)
+                           : t.per_range;
+    return {t.base_m, per, t.noise_sigmas * range_noise_m};
   }
-  /// The threshold at range_m, its noise floor raised by `floor_scale` (LT's statistical test).
+  /// The threshold at range_m, its noise floor raised by `floor_scale` (the statistical tests).
   [[nodiscard]] double At(double range_m, double floor_scale = 1.0) const {
     return std::max(base_m + per_range * range_m, floor_m * floor_scale);
   }

@@ -96,8 +96,9 @@ struct RefitWork {
 struct TrimLimits {
   double noise_m = 0.0;  ///< post.trim_sigmas * sigma
   ScanThreshold threshold;
-  static TrimLimits For(const PostParams& post, const RangeThreshold& t, double range_noise_m) {
-    return {post.trim_sigmas * range_noise_m, ScanThreshold::For(t, range_noise_m)};
+  static TrimLimits For(const PostParams& post, const RangeThreshold& t, const ScanPoints& pts) {
+    return {post.trim_sigmas * pts.range_noise_m,
+            ScanThreshold::For(t, pts.range_noise_m, pts.range_noise_per_m)};
   }
   [[nodiscard]] double At(double range_m) const { return std::max(noise_m, threshold.At(range_m)); }
 };
@@ -184,7 +185,7 @@ inline bool RefitSegmentInto(const ScanPoints& pts, PointRange range, const Post
   if (moments != nullptr) w.moments = *moments;
   detail::FitStage(pts, w);
   if (post.trim_mixed_pixels) {
-    const auto limits = detail::TrimLimits::For(post, threshold, pts.range_noise_m);
+    const auto limits = detail::TrimLimits::For(post, threshold, pts);
     for (int pass = 0; pass < 2; ++pass) detail::TrimPass(pts, limits, w, diag);
   }
   return detail::FinishStage(pts, post, w, diag, s);
@@ -222,7 +223,7 @@ void RefitEach(const ScanPoints& pts, std::size_t count, ToPoints&& range_of,
   diag.beams = pts.num_beams;
   diag.invalid_beams = pts.invalid;
   diag.candidates = static_cast<long>(count);
-  const auto limits = detail::TrimLimits::For(post, threshold, pts.range_noise_m);
+  const auto limits = detail::TrimLimits::For(post, threshold, pts);
   constexpr int kBlock = 16;
   detail::RefitWork block[kBlock];
   std::size_t next = 0;

@@ -43,6 +43,7 @@ struct ScanPoints {
   int num_beams = 0;                ///< beams of the scan, valid or not
   double dphi_rad = 0.0;            ///< beam spacing
   double range_noise_m = 0.05;      ///< range noise of the sensor [m]
+  double range_noise_per_m = -1.0;  ///< its growth with range [m/m]; < 0: not known
   BeamCounts invalid;               ///< invalid beams, by reason
 
   /// The number of points (valid beams).
@@ -91,6 +92,8 @@ class ScanPreprocessor {
     points_.dphi_rad = scan.sensor.angular_resolution_rad;
     if (points_.dphi_rad <= 0.0 && n > 1) points_.dphi_rad = std::abs(angles_[1] - angles_[0]);
     points_.range_noise_m = RangeNoiseOf(scan, scratch_);
+    // Its growth only as stated: one scan holds too few far triples to estimate it.
+    points_.range_noise_per_m = scan.sensor.range_noise_m > 0.0 ? scan.sensor.range_noise_per_m : -1.0;
     points_.invalid = CountInvalid(scan.status.data(), n);
     return points_;
   }
