@@ -23,6 +23,9 @@ target_link_libraries(corrupt_log PRIVATE navmap::navmap navmap_warnings ZLIB::Z
 target_include_directories(corrupt_log PRIVATE ${PROJECT_SOURCE_DIR}/apps)
 
 # Reading speed of logs and bags through OpenLog (bench/make_long_bag.py makes the bags).
+add_executable(noise_profile noise_profile.cpp)
+target_link_libraries(noise_profile PRIVATE navmap::navmap navmap_warnings)
+
 add_executable(bag_read bag_read.cpp)
 target_link_libraries(bag_read PRIVATE navmap::navmap navmap_warnings)
 

@@ -21,6 +21,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 #include <utility>
 
@@ -154,14 +155,14 @@ inline double EstimateRangeNoise(const Scan& scan) {
 
 /// The range noise of a log, refined scan by scan: the median of the per-scan estimates so far
 /// (the last `window` of them). Add() takes a scan; estimate() is 0 until one scan gave one.
-/// The growth with range pools each band's residuals over the log (the latest
+/// The growth with range pools each band's residuals over the log (a uniform sample of
 /// kPooledResiduals of them): a band's σ is the trimmed σ of its pooled residuals (a scan alone
 /// holds too few far triples for an unbiased trimmed σ: ten normal residuals read about 25 %
 /// high), and the growth is RangeNoiseGrowth of the bands of at least kMinPooledResiduals
 /// against the log's σ, worked out on the first scan and every kGrowthEvery scans.
 class RangeNoiseEstimator {
  public:
-  static constexpr std::size_t kPooledResiduals = 4096, kMinPooledResiduals = 200;
+  static constexpr std::size_t kPooledResiduals = 1024, kMinPooledResiduals = 200;
 
   explicit RangeNoiseEstimator(std::size_t window = 500) : window_(std::max<std::size_t>(1, window)) {}
 
@@ -203,21 +204,30 @@ class RangeNoiseEstimator {
     estimate_per_m_ = RangeNoiseGrowth(estimate_, pooled);
   }
 
-  struct Band {  // the latest kPooledResiduals residuals of a band, and their ranges
+  // A uniform sample of up to kPooledResiduals of a band's residuals over the whole log, and
+  // their ranges (reservoir sampling, with a fixed-seed generator: the same log gives the same
+  // estimate). The sensor's growth does not depend on where the robot is, so the sample is not
+  // limited to recent scans.
+  struct Band {
     std::vector<double> residual, range;
-    std::size_t next = 0;
+    std::uint64_t seen = 0, state = 0x9E3779B97F4A7C15ull;
     double range_sum = 0.0;
     void Add(double e, double r) {
+      ++seen;
       if (residual.size() < kPooledResiduals) {
         residual.push_back(e);
         range.push_back(r);
-      } else {
-        range_sum -= range[next];
-        residual[next] = e;
-        range[next] = r;
-        next = (next + 1) % kPooledResiduals;
+        range_sum += r;
+        return;
       }
-      range_sum += r;
+      state ^= state << 13;  // xorshift64
+      state ^= state >> 7;
+      state ^= state << 17;
+      const std::uint64_t k = state % seen;
+      if (k >= kPooledResiduals) return;
+      range_sum += r - range[k];
+      residual[k] = e;
+      range[k] = r;
     }
   };
   // Appends v to the window `values`; returns the window's median.
