@@ -85,23 +85,28 @@ void BindPose(py::module_& m) {
 void BindSensorModel(py::module_& m) {
   py::class_<SensorModel>(m, "SensorModel", "What the scanner can measure.")
       .def(py::init([](double angular_resolution_rad, double min_range_m, double max_range_m,
-                       double range_noise_m) {
-             return SensorModel{angular_resolution_rad, min_range_m, max_range_m, range_noise_m};
+                       double range_noise_m, double range_noise_per_m) {
+             return SensorModel{angular_resolution_rad, min_range_m, max_range_m, range_noise_m,
+                                range_noise_per_m};
            }),
            "angular_resolution_rad"_a = 0.0, "min_range_m"_a = 0.0, "max_range_m"_a = 80.0,
-           "range_noise_m"_a = 0.05)
+           "range_noise_m"_a = 0.05, "range_noise_per_m"_a = -1.0)
       .def_readwrite("angular_resolution_rad", &SensorModel::angular_resolution_rad,
                      "angle between successive beams [rad]; 0: from the beam angles")
       .def_readwrite("min_range_m", &SensorModel::min_range_m, "readings below are invalid [m]")
       .def_readwrite("max_range_m", &SensorModel::max_range_m,
                      "readings at or above are no return [m]")
       .def_readwrite("range_noise_m", &SensorModel::range_noise_m, "1-sigma range noise [m]")
+      .def_readwrite("range_noise_per_m", &SensorModel::range_noise_per_m,
+                     "growth of the range noise per metre of range [m/m]; IEPF's and LT's "
+                     "thresholds grow by at most 3 times it; < 0: not known")
       .def("__repr__", [](const SensorModel& s) {
         return "SensorModel(angular_resolution_rad=" +
                std::string(py::repr(py::float_(s.angular_resolution_rad))) +
                ", min_range_m=" + std::string(py::repr(py::float_(s.min_range_m))) +
                ", max_range_m=" + std::string(py::repr(py::float_(s.max_range_m))) +
-               ", range_noise_m=" + std::string(py::repr(py::float_(s.range_noise_m))) + ")";
+               ", range_noise_m=" + std::string(py::repr(py::float_(s.range_noise_m))) +
+               ", range_noise_per_m=" + std::string(py::repr(py::float_(s.range_noise_per_m))) + ")";
       });
 }
 

@@ -45,6 +45,14 @@ def test_options(sena_log):
     assert scan.sensor.max_range_m == 5.0 and scan.sensor.range_noise_m == 0.02
     report = reader.sensor_report
     assert report.max_range_source == "flag" and report.range_noise_source == "flag"
+    # With the noise given, its growth with range is still measured from the scans.
+    reader = navmap.open_log(sena_log, sensor={"range_noise_m": 0.02}, infer_scans=10)
+    scan = next(reader)
+    report = reader.sensor_report
+    assert report.range_noise_per_m_source == "inferred" and report.range_noise_per_m > 0.0
+    assert scan.sensor.range_noise_per_m == report.range_noise_per_m
+    grown = next(navmap.open_log(sena_log, sensor={"range_noise_per_m": 0.0}))
+    assert grown.sensor.range_noise_per_m == 0.0
     options = navmap.ReaderOptions(strict=True, sensor=navmap.SensorOverrides(max_range_m=5.0))
     options.bag.odom_topic = "/odom"
     assert options.bag.odom_topic == "/odom"

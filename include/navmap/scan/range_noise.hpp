@@ -159,7 +159,8 @@ inline double EstimateRangeNoise(const Scan& scan) {
 /// kPooledResiduals of them): a band's σ is the trimmed σ of its pooled residuals (a scan alone
 /// holds too few far triples for an unbiased trimmed σ: ten normal residuals read about 25 %
 /// high), and the growth is RangeNoiseGrowth of the bands of at least kMinPooledResiduals
-/// against the log's σ, worked out on the first scan and every kGrowthEvery scans.
+/// against the log's σ (not known until two bands have that many), worked out every
+/// kGrowthEvery scans.
 class RangeNoiseEstimator {
  public:
   static constexpr std::size_t kPooledResiduals = 1024, kMinPooledResiduals = 200;
@@ -177,8 +178,9 @@ class RangeNoiseEstimator {
     if (scratch_.size() < kMinTriples) return 0.0;
     const double sigma = std::clamp(detail::TrimmedSigma(scratch_), kMinRangeNoiseM, kMaxRangeNoiseM);
     estimate_ = Push(per_scan_, sigma);
-    // The pools change slowly: their trimmed σ is worked out every kGrowthEvery scans.
-    if (added_++ % kGrowthEvery == 0) UpdateGrowth();
+    // The pools change slowly: their trimmed σ is worked out every kGrowthEvery scans, and on
+    // every scan while the growth is not known yet.
+    if (added_++ % kGrowthEvery == 0 || estimate_per_m_ < 0.0) UpdateGrowth();
     return sigma;
   }
   /// The current estimate [m], 0 before any scan gave one.
@@ -192,16 +194,20 @@ class RangeNoiseEstimator {
   static constexpr std::size_t kMinTriples = 20;  // as EstimateRangeNoise
   static constexpr std::size_t kGrowthEvery = 16;
 
+  // The growth from the bands of at least kMinPooledResiduals; not known (< 0) until two
+  // bands have that many: one band alone cannot tell noise that grows from noise that does not.
   void UpdateGrowth() {
     RangeNoiseBandStats pooled[kRangeNoiseBands];
+    int judged = 0;
     for (int b = 0; b < kRangeNoiseBands; ++b) {
       const Band& band = bands_[b];
       if (band.residual.size() < kMinPooledResiduals) continue;
       sorted_ = band.residual;
       pooled[b] = {detail::TrimmedSigma(sorted_), band.range_sum / static_cast<double>(band.range.size()),
                    static_cast<long>(band.residual.size())};
+      ++judged;
     }
-    estimate_per_m_ = RangeNoiseGrowth(estimate_, pooled);
+    estimate_per_m_ = judged >= 2 ? RangeNoiseGrowth(estimate_, pooled) : -1.0;
   }
 
   // A uniform sample of up to kPooledResiduals of a band's residuals over the whole log, and
