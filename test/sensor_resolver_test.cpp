@@ -249,7 +249,7 @@ TEST_F(SensorResolverTest, TheRangeNoiseGrowthIsEstimatedFromTheData) {
   const Read r = ReadAll(Write("step.log", step, sim::LShapedOfficeWorld()));
   EXPECT_EQ(r.report.range_noise_per_m_source, ValueSource::kInferred);
   EXPECT_GE(3.0 * r.report.range_noise_per_m, kPaperGrowth);
-  // The model max(sigma, g r) reaches the far noise by 15 m.
+  // g r alone reaches the far noise by 15 m.
   EXPECT_GE(r.report.range_noise_per_m * 15.0, 0.03);
 }
 

@@ -23,7 +23,6 @@
 #include <cstddef>
 #include <cstdint>
 #include <vector>
-#include <utility>
 
 #include "navmap/scan/scan.hpp"
 
@@ -130,12 +129,13 @@ struct RangeNoiseBandStats {
   long triples = 0;
 };
 
-/// The least growth g of σ(r) = max(σ, g r) that covers every band whose noise exceeds σ beyond
-/// its estimate's sampling error: g = max over those bands of sqrt(σ_b² - σ²) / r_b. The
+/// The least growth g of σ(r)² = σ² + (g r)² that reaches, at its mean range r_b, every band
+/// whose noise exceeds σ beyond its estimate's sampling error: g = max over those bands of
+/// sqrt(σ_b² - σ²) / r_b. The
 /// trimmed mean of squares of N normal residuals has a relative standard error of about
 /// 1.5 sqrt(2 / N); a band counts when σ_b² > σ² (1 + 3 · 1.5 sqrt(2 / N_b)). Noise that does
-/// not grow with range then gives 0, and a step in the noise (1 cm to 10 m, 3 cm beyond)
-/// a growth that reaches it at the band's mean range.
+/// not grow with range then gives 0; a step in the noise gives a growth that reaches the noise
+/// of the band it falls in (a mixture of both sides) at that band's mean range.
 inline double RangeNoiseGrowth(double sigma_m, const RangeNoiseBandStats* bands) {
   double growth = 0.0;
   for (int b = 0; b < kRangeNoiseBands; ++b) {
