@@ -211,6 +211,11 @@ TEST_F(SensorResolverTest, AStatedLimitTheDataAgreesWithIsApplied) {
   EXPECT_EQ(r.report.max_range_source, ValueSource::kLog);
 }
 
+// IEPF's and LT's thresholds grow by min(per_range, 3 g) per metre (ScanThreshold); the paper's
+// per_range is 0.005. Noise that does not grow must lower that growth well below it; noise of
+// 1 cm to 5 m and 3 cm beyond must keep it.
+constexpr double kPaperGrowth = 0.005;
+
 TEST_F(SensorResolverTest, TheRangeNoiseIsEstimatedWhenTheLogDoesNotStateIt) {
   for (const double sigma : {0.01, 0.03}) {
     LogSpec spec;
@@ -223,24 +228,15 @@ TEST_F(SensorResolverTest, TheRangeNoiseIsEstimatedWhenTheLogDoesNotStateIt) {
     EXPECT_NEAR(r.report.range_noise_m, expected, 0.25 * expected);
     EXPECT_DOUBLE_EQ(r.scans.front().sensor.range_noise_m, r.scans.back().sensor.range_noise_m);
     EXPECT_GT(r.report.range_noise_scans, 50);
-  }
-}
-
-TEST_F(SensorResolverTest, TheRangeNoiseGrowthIsEstimatedFromTheData) {
-  // IEPF's and LT's thresholds grow by min(per_range, 3 g) per metre (ScanThreshold); the
-  // paper's per_range is 0.005. Noise that does not grow must lower that growth well below it;
-  // noise of 1 cm to 5 m and 3 cm beyond must keep it.
-  constexpr double kPaperGrowth = 0.005;
-  for (const double sigma : {0.01, 0.03}) {
-    LogSpec spec;
-    spec.sigma_m = sigma;
-    const Read r = ReadAll(Write("constant.log", spec, sim::LShapedOfficeWorld()));
-    SCOPED_TRACE("sigma " + std::to_string(sigma));
+    // The noise does not grow with range.
     EXPECT_EQ(r.report.range_noise_per_m_source, ValueSource::kInferred);
     EXPECT_GE(r.report.range_noise_per_m, 0.0);
     EXPECT_LT(3.0 * r.report.range_noise_per_m, 0.5 * kPaperGrowth);
     EXPECT_DOUBLE_EQ(r.scans.back().sensor.range_noise_per_m, r.report.range_noise_per_m);
   }
+}
+
+TEST_F(SensorResolverTest, TheRangeNoiseGrowthIsEstimatedFromTheData) {
   LogSpec step;
   step.sigma_m = 0.01;
   step.far_range_m = 5.0;

@@ -1,7 +1,7 @@
 #pragma once
 // The sensor-model flags shared by the tools (--max-range-m, --min-range-m, --range-noise-m,
-// --range-noise-per-m, --sensor-pose, --fov-deg), and the summary of the sensor model a reader used: each value and
-// where it came from (the log, the data, a flag or the default).
+// --range-noise-per-m, --sensor-pose, --fov-deg), and the summary of the sensor model a reader
+// used: each value and where it came from (the log, the data, a flag or the default).
 
 #include <cmath>
 #include <cstdio>
@@ -112,7 +112,7 @@ inline void PrintSensorReport(FILE* f, const navmap::io::SensorReport& s) {
   if (s.range_noise_source == ValueSource::kInferred) {
     noise += ", from " + std::to_string(s.range_noise_scans) + " scans";
   }
-  // How the noise grows with range: 0 drops the segmenters' assumed range growth.
+  // How the noise grows with range (IEPF's and LT's thresholds grow by at most 3 times it).
   if (s.range_noise_per_m > 0.0) {
     noise += ", growing " + ValueText(s.range_noise_per_m, "m per m", s.range_noise_per_m_source);
   } else if (s.range_noise_per_m == 0.0) {

@@ -106,7 +106,8 @@ void BindSensorModel(py::module_& m) {
                ", min_range_m=" + std::string(py::repr(py::float_(s.min_range_m))) +
                ", max_range_m=" + std::string(py::repr(py::float_(s.max_range_m))) +
                ", range_noise_m=" + std::string(py::repr(py::float_(s.range_noise_m))) +
-               ", range_noise_per_m=" + std::string(py::repr(py::float_(s.range_noise_per_m))) + ")";
+               ", range_noise_per_m=" +
+               std::string(py::repr(py::float_(s.range_noise_per_m))) + ")";
       });
 }
 

@@ -93,7 +93,8 @@ namespace detail {
 /// the file comment.
 inline double TrimmedSigma(std::vector<double>& e) {
   for (double& x : e) x = x * x;
-  // E[x^2 | |x| < z] for x ~ N(0, 1) and z its 75 % quantile of |x| (1.1503): 1 - 2 z phi(z) / 0.75.
+  // E[x^2 | |x| < z] for x ~ N(0, 1) and z its 75 % quantile of |x| (1.1503):
+  // 1 - 2 z phi(z) / 0.75.
   constexpr double kTrimmedShare = 0.75, kTrimmedMeanSquare = 0.3684;
   const auto kept = static_cast<std::ptrdiff_t>(kTrimmedShare * static_cast<double>(e.size()));
   if (kept < 1) return 0.0;
@@ -131,11 +132,11 @@ struct RangeNoiseBandStats {
 
 /// The least growth g of σ(r)² = σ² + (g r)² that reaches, at its mean range r_b, every band
 /// whose noise exceeds σ beyond its estimate's sampling error: g = max over those bands of
-/// sqrt(σ_b² - σ²) / r_b. The
-/// trimmed mean of squares of N normal residuals has a relative standard error of about
-/// 1.5 sqrt(2 / N); a band counts when σ_b² > σ² (1 + 3 · 1.5 sqrt(2 / N_b)). Noise that does
-/// not grow with range then gives 0; a step in the noise gives a growth that reaches the noise
-/// of the band it falls in (a mixture of both sides) at that band's mean range.
+/// sqrt(σ_b² - σ²) / r_b. The trimmed mean of squares of N normal residuals has a relative
+/// standard error of about 1.5 sqrt(2 / N); a band counts when
+/// σ_b² > σ² (1 + 3 · 1.5 sqrt(2 / N_b)). Noise that does not grow with range then gives 0; a
+/// step in the noise gives a growth that reaches the noise of the band it falls in (a mixture of
+/// both sides) at that band's mean range.
 inline double RangeNoiseGrowth(double sigma_m, const RangeNoiseBandStats* bands) {
   double growth = 0.0;
   for (int b = 0; b < kRangeNoiseBands; ++b) {
@@ -143,7 +144,9 @@ inline double RangeNoiseGrowth(double sigma_m, const RangeNoiseBandStats* bands)
     if (s.sigma_m <= 0.0 || s.triples < 2 || s.mean_range_m <= 0.0) continue;
     const double excess = s.sigma_m * s.sigma_m - sigma_m * sigma_m;
     const double error = 4.5 * std::sqrt(2.0 / static_cast<double>(s.triples));
-    if (excess > error * sigma_m * sigma_m) growth = std::max(growth, std::sqrt(excess) / s.mean_range_m);
+    if (excess > error * sigma_m * sigma_m) {
+      growth = std::max(growth, std::sqrt(excess) / s.mean_range_m);
+    }
   }
   return growth;
 }
@@ -176,7 +179,8 @@ class RangeNoiseEstimator {
       bands_[RangeNoiseBand(ranges_[i])].Add(scratch_[i], ranges_[i]);
     }
     if (scratch_.size() < kMinTriples) return 0.0;
-    const double sigma = std::clamp(detail::TrimmedSigma(scratch_), kMinRangeNoiseM, kMaxRangeNoiseM);
+    const double sigma =
+        std::clamp(detail::TrimmedSigma(scratch_), kMinRangeNoiseM, kMaxRangeNoiseM);
     estimate_ = Push(per_scan_, sigma);
     // The pools change slowly: their trimmed σ is worked out every kGrowthEvery scans, and on
     // every scan while the growth is not known yet.
@@ -185,7 +189,7 @@ class RangeNoiseEstimator {
   }
   /// The current estimate [m], 0 before any scan gave one.
   [[nodiscard]] double estimate() const { return estimate_; }
-  /// The current estimate of the noise's growth with range [m/m], < 0 before any scan gave one.
+  /// The current estimate of the noise's growth with range [m/m], < 0 while not known.
   [[nodiscard]] double estimate_per_m() const { return estimate_per_m_; }
   /// Scans that gave an estimate (at most the window).
   [[nodiscard]] std::size_t scans() const { return per_scan_.size(); }
@@ -203,7 +207,8 @@ class RangeNoiseEstimator {
       const Band& band = bands_[b];
       if (band.residual.size() < kMinPooledResiduals) continue;
       sorted_ = band.residual;
-      pooled[b] = {detail::TrimmedSigma(sorted_), band.range_sum / static_cast<double>(band.range.size()),
+      const double n = static_cast<double>(band.residual.size());
+      pooled[b] = {detail::TrimmedSigma(sorted_), band.range_sum / n,
                    static_cast<long>(band.residual.size())};
       ++judged;
     }

@@ -29,9 +29,9 @@ struct SensorModel {
   double max_range_m = 80.0;            ///< readings at or above are "no return"
   double range_noise_m = 0.05;          ///< 1-sigma range noise, > 0
   /// How the range noise grows with range [m/m]: the least g for which
-  /// sqrt(range_noise_m² + (g r)²) reaches the noise of every range band (RangeNoiseGrowth). The segmenters' thresholds then
-  /// grow by at most 3 g per metre (ScanThreshold). < 0: not known; they grow as their
-  /// parameters say (RangeThreshold::per_range, the paper's).
+  /// sqrt(range_noise_m² + (g r)²) reaches the noise of every range band (RangeNoiseGrowth).
+  /// IEPF's and LT's thresholds then grow by at most 3 g per metre (ScanThreshold). < 0: not
+  /// known; they grow as their parameters say (RangeThreshold::per_range, the paper's).
   double range_noise_per_m = -1.0;
 };
 

@@ -72,6 +72,12 @@ inline double RangeNoiseOf(const Scan& scan, std::vector<double>& scratch) {
   return estimate > 0.0 ? estimate : kFallbackRangeNoiseM;
 }
 
+/// The growth of the range noise a scan is segmented with [m/m]: the sensor model's when it
+/// states its noise, else not known (< 0): one scan holds too few far triples to estimate it.
+inline double RangeNoiseGrowthOf(const SensorModel& sensor) {
+  return sensor.range_noise_m > 0.0 ? sensor.range_noise_per_m : -1.0;
+}
+
 /// Converts scans to ScanPoints, keeping the trigonometric table of the last beam layout.
 class ScanPreprocessor {
  public:
@@ -92,8 +98,7 @@ class ScanPreprocessor {
     points_.dphi_rad = scan.sensor.angular_resolution_rad;
     if (points_.dphi_rad <= 0.0 && n > 1) points_.dphi_rad = std::abs(angles_[1] - angles_[0]);
     points_.range_noise_m = RangeNoiseOf(scan, scratch_);
-    // Its growth only as stated: one scan holds too few far triples to estimate it.
-    points_.range_noise_per_m = scan.sensor.range_noise_m > 0.0 ? scan.sensor.range_noise_per_m : -1.0;
+    points_.range_noise_per_m = RangeNoiseGrowthOf(scan.sensor);
     points_.invalid = CountInvalid(scan.status.data(), n);
     return points_;
   }

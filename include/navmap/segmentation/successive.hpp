@@ -113,7 +113,7 @@ class SuccessiveSegmenter {
     // Not stated: no scan to estimate it from yet, so the fallback of ScanPreprocessor.
     stream_.range_noise_m =
         sensor.range_noise_m > 0.0 ? sensor.range_noise_m : kFallbackRangeNoiseM;
-    stream_.range_noise_per_m = sensor.range_noise_m > 0.0 ? sensor.range_noise_per_m : -1.0;
+    stream_.range_noise_per_m = RangeNoiseGrowthOf(sensor);
     stream_diag_ = SegmentationDiagnostics{};
     open_ = false;
     prepared_ = false;
