@@ -14,6 +14,8 @@
 #include <string>
 
 #include "navmap/eval/trajectory.hpp"
+#include "navmap/io/log_reader.hpp"
+#include "navmap/scan/range_noise.hpp"
 #include "support/live_tools.hpp"
 #include "support/scans.hpp"
 
@@ -39,6 +41,44 @@ TEST(LiveTools, ColaAWithOdometryEqualsReplayWithOdometry) {
 TEST(LiveTools, ColaBWithOdometryEqualsReplayWithOdometry) {
   ExpectSameAsReplay("--fast --protocol cola-b --odometry-port 0", "--protocol cola-b",
                      "live_cola_b_odometry");
+}
+
+// The telegrams do not state the range noise: without --range-noise-m it comes from the scans
+// as they arrive, as navmap_replay's comes from the log's (the summary says so), and the
+// trajectory stays with the replay's, which uses the log's stated 1 cm. (The former fixed
+// default of 5 cm left it up to 4.5 cm away.) The flags win and are reported as such.
+TEST(LiveTools, TheRangeNoiseComesFromTheScansUnlessGiven) {
+  Emulator emu("--fast --odometry-port 0");
+  ASSERT_FALSE(emu.port.empty());
+  const std::size_t flag = emu.sensor_flags.find("--range-noise-m ");
+  ASSERT_NE(flag, std::string::npos) << emu.sensor_flags;
+  emu.sensor_flags.erase(flag, emu.sensor_flags.find(' ', flag + 16) + 1 - flag);
+  const std::string tum = Dir() + "live_noise.tum";
+  const int code = RunLive(emu, "--trajectory " + tum, "live_noise");
+  const std::string out = ReadFile(Dir() + "live_noise.out");
+  ASSERT_EQ(code, 0) << out;
+  const std::string said = "sensor: range noise ";
+  const std::size_t at = out.find(said);
+  ASSERT_NE(at, std::string::npos) << out;
+  const double sigma = std::strtod(out.c_str() + at + said.size(), nullptr);
+  EXPECT_NE(out.find(" m (inferred), from 224 scans, growing ", at), std::string::npos) << out;
+  // The estimate of the library from the log's own scans (the telegrams round to 1 mm).
+  navmap::RangeNoiseEstimator estimate;
+  auto reader = navmap::io::OpenLog(kLog);
+  navmap::Scan scan;
+  for (int k = 0; k < 224 && reader->Next(scan); ++k) estimate.Add(scan);
+  EXPECT_NEAR(sigma, estimate.estimate(), 0.05 * estimate.estimate()) << out;
+  const navmap::eval::Trajectory live = navmap::eval::ReadTum(tum);
+  ASSERT_EQ(live.size(), ReplayWithOdometry().size()) << out;
+  EXPECT_LT(MaxDistance(live, ReplayWithOdometry()), 0.03) << out;
+
+  Emulator given("--fast --odometry-port 0");
+  ASSERT_FALSE(given.port.empty());
+  ASSERT_EQ(RunLive(given, "--range-noise-m 0.02 --range-noise-per-m 0", "live_noise_given"), 0);
+  const std::string out_given = ReadFile(Dir() + "live_noise_given.out");
+  EXPECT_NE(out_given.find("sensor: range noise 0.02 m (flag), not growing with range (flag)"),
+            std::string::npos)
+      << out_given;
 }
 
 // Issue 13: devices in the field. An MRS1104 sends each scan as 4 layers (0, -2.5, +2.5, -5

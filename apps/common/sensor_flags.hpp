@@ -106,18 +106,25 @@ inline std::string ValueText(double v, const char* unit, navmap::io::ValueSource
   return buf;
 }
 
-inline void PrintSensorReport(FILE* f, const navmap::io::SensorReport& s) {
+/// "0.0102 m (inferred), from 361 scans, growing 0.0037 m per m (inferred)" and the like: the
+/// range noise, where it came from, and how it grows with range (IEPF's and LT's thresholds
+/// grow by at most 3 times that; nothing is said while the growth is not known, < 0).
+inline std::string RangeNoiseText(const navmap::io::SensorReport& s) {
   using navmap::io::ValueSource;
   std::string noise = ValueText(s.range_noise_m, "m", s.range_noise_source);
   if (s.range_noise_source == ValueSource::kInferred) {
     noise += ", from " + std::to_string(s.range_noise_scans) + " scans";
   }
-  // How the noise grows with range (IEPF's and LT's thresholds grow by at most 3 times it).
   if (s.range_noise_per_m > 0.0) {
     noise += ", growing " + ValueText(s.range_noise_per_m, "m per m", s.range_noise_per_m_source);
   } else if (s.range_noise_per_m == 0.0) {
     noise += ", not growing with range (" + std::string(ToString(s.range_noise_per_m_source)) + ")";
   }
+  return noise;
+}
+
+inline void PrintSensorReport(FILE* f, const navmap::io::SensorReport& s) {
+  const std::string noise = RangeNoiseText(s);
   std::fprintf(f, "sensor: max range %s, min range %s, range noise %s, fov %s, pose %.3g,%.3g,%.3g (%s)\n",
                ValueText(s.max_range_m, "m", s.max_range_source).c_str(),
                ValueText(s.min_range_m, "m", s.min_range_source).c_str(), noise.c_str(),

@@ -34,6 +34,7 @@
 #include "navmap/live/odometry.hpp"
 #include "navmap/live/stream_client.hpp"
 #include "navmap/map/map_io.hpp"
+#include "navmap/scan/range_noise.hpp"
 #include "navmap/segmentation/lt.hpp"
 #include "navmap/segmentation/sef.hpp"
 #include "options.hpp"
@@ -252,10 +253,22 @@ class Session {
     streamed_.clear();
     beams_ = h.beams;
     stream_ended_ = false;
+    navmap::SensorModel sensor = h.sensor;
+    ApplyRangeNoise(sensor);
     if (opt_.stream_algorithm == navmap::Algorithm::kSef)
-      sef_.Begin(h.sensor);
+      sef_.Begin(sensor);
     else
-      lt_.Begin(h.sensor);
+      lt_.Begin(sensor);
+  }
+  // The range noise of the scan that begins, and its growth with range: the flags' values, else
+  // the estimate from the scans so far (the telegrams state neither), else 0.01 m and the
+  // paper's growth. The whole scan is segmented with the model its first beam saw, so that the
+  // streamed segments are the mapper's.
+  void ApplyRangeNoise(navmap::SensorModel& sensor) {
+    sensor.range_noise_m = 0.0;  // not stated
+    sensor.range_noise_per_m = -1.0;
+    navmap::io::ResolveRangeNoise(opt_.noise, noise_, sensor, noise_report_);
+    noise_applied_ = true;
   }
   // The last beam (the header gives the count) closes the last segment at once, before the
   // telegram's tail and checksum have arrived.
@@ -279,6 +292,12 @@ class Session {
   // sender faster than the mapper is slowed down by TCP, as before.
   void Completed(navmap::Scan&& scan, const live::ScanHeader& h) {
     EndStream();
+    if (!noise_applied_) ApplyRangeNoise(scan.sensor);
+    scan.sensor.range_noise_m = noise_report_.range_noise_m;
+    scan.sensor.range_noise_per_m = noise_report_.range_noise_per_m;
+    noise_applied_ = false;
+    // The estimate takes in every completed scan while a flag leaves something to it.
+    if (!opt_.noise.range_noise_m || !opt_.noise.range_noise_per_m) noise_.Add(scan);
     stream_segments_ = static_cast<int>(streamed_.size());
     stream_segments_total_ += stream_segments_;
     scan.stamp_s = Stamp(h);
@@ -424,6 +443,7 @@ class Session {
         "reconnects %ld  lost %ld  silent %ld\n",
         opt_.scanner.ToString().c_str(), d.bytes, d.telegrams, d.other_telegrams, c.connects,
         Reconnects(), c.lost, c.idle_timeouts);
+    std::printf("  sensor: range noise %s\n", navmap_apps::RangeNoiseText(noise_report_).c_str());
     if (const auto* lms = dynamic_cast<const live::Lms2xxParser*>(parser_.get())) {
       const live::Lms2xxStatusCounts& s = lms->status_counts();
       std::printf(
@@ -547,6 +567,9 @@ class Session {
   live::ClockSync clock_;  // --stamps synced
   navmap::SefSegmenter sef_;
   navmap::LtSegmenter lt_;
+  navmap::RangeNoiseEstimator noise_;  // the range noise from the scans so far
+  navmap::io::SensorReport noise_report_;  // its range_noise fields: the model of the last scan
+  bool noise_applied_ = false;  // the scan under way has its range noise (Begin)
   const bool reuse_;  // the mapper takes the streamed segments
   std::vector<navmap::Segment> streamed_;
   std::unique_ptr<navmap::eval::TumWriter> tum_;

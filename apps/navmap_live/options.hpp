@@ -39,6 +39,8 @@ struct Options : navmap_apps::CommonFlags {
   navmap::live::LiveTrackerParams tracker;
   navmap::Algorithm stream_algorithm = navmap::Algorithm::kLt;  // sef or lt
   navmap::SensorModel sensor;
+  // --range-noise-m and --range-noise-per-m; what they leave is estimated from the scans
+  navmap::io::SensorOverrides noise;
   navmap::Pose2 T_robot_sensor;
   double angle_step_deg = 0.0;  // LMS2xx: 0 infers the step from the beam count
   unsigned scanner_baud = navmap::live::kLms2xxPowerUpBaud;  // LMS2xx: its speed when opened
@@ -64,7 +66,8 @@ inline void Usage(FILE* f) {
       "                   [--algorithm sef|lt|iepf] [--stream-segmenter sef|lt] [--config FILE]\n"
       "                   [--map out.json] [--svg out.svg] [--trajectory out.tum]\n"
       "                   [--max-range-m M] [--min-range-m M] [--range-noise-m S]\n"
-      "                   [--sensor-pose X,Y,YAW] [--max-backoff-s S] [--idle-timeout-s S]\n"
+      "                   [--range-noise-per-m G] [--sensor-pose X,Y,YAW] [--max-backoff-s S]\n"
+      "                   [--idle-timeout-s S]\n"
       "                   [--exit-on-eof] [--strict] [--status|--no-status] [--print-config]\n"
       "Tracks the pose and the polygonal map live from a SICK scanner: LMS1xx/5xx/TiM over TCP\n"
       "(LMDscandata streaming) or LMS2xx/PLS over a serial line (continuous measured values).\n"
@@ -98,6 +101,10 @@ inline void Usage(FILE* f) {
       "  --algorithm        the mapper's segmenter of each completed scan (default iepf)\n"
       "  --stream-segmenter the successive segmenter fed beam by beam (default lt)\n"
       "  --config           key = value file of mapper parameters (see --print-config)\n"
+      "  --range-noise-m    1-sigma range noise (default: estimated from the scans as they arrive;\n"
+      "                     until the first estimate, 0.01)\n"
+      "  --range-noise-per-m  its growth per metre of range (default: estimated from the scans);\n"
+      "                     IEPF's and LT's thresholds grow by at most 3 G per metre\n"
       "  --sensor-pose      mounting of the scanner on the robot (default 0,0,0)\n"
       "  --idle-timeout-s   no byte for this long is a lost connection (default 3, at most\n"
       "                     86400; 0: never)\n"
@@ -251,6 +258,11 @@ inline bool TakeRangeFlag(navmap_apps::ArgParser& args, Options& o) {
     o.sensor.range_noise_m = args.Number();
     if (!(o.sensor.range_noise_m > 0 && o.sensor.range_noise_m <= kMaxRangeM))
       args.Fail("--range-noise-m: must be in (0, 1000] m");
+    o.noise.range_noise_m = o.sensor.range_noise_m;
+  } else if (a == "--range-noise-per-m") {
+    o.noise.range_noise_per_m = args.Number();
+    if (!(*o.noise.range_noise_per_m >= 0 && *o.noise.range_noise_per_m <= 1))
+      args.Fail("--range-noise-per-m: must be in [0, 1] m per m");
   } else if (a == "--sensor-pose") {
     o.T_robot_sensor = ParsePose(args);
   } else {

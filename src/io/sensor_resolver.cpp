@@ -330,36 +330,7 @@ class ResolvedReader final : public LogReader {
     return contradicted;
   }
 
-  void ApplyNoise(Scan& scan) {
-    const SensorOverrides& o = options_.sensor;
-    SensorModel& m = scan.sensor;
-    if (o.range_noise_m) {
-      m.range_noise_m = *o.range_noise_m;
-      report_.range_noise_source = ValueSource::kFlag;
-    } else if (m.range_noise_m > 0.0) {
-      report_.range_noise_source = ValueSource::kLog;
-    } else if (noise_.estimate() > 0.0) {
-      m.range_noise_m = noise_.estimate();
-      report_.range_noise_source = ValueSource::kInferred;
-      report_.range_noise_scans = static_cast<long>(noise_.scans());
-    } else {
-      m.range_noise_m = kDefaultRangeNoiseM;
-      report_.range_noise_source = ValueSource::kDefault;
-    }
-    report_.range_noise_m = m.range_noise_m;
-    if (o.range_noise_per_m) {
-      m.range_noise_per_m = *o.range_noise_per_m;
-      report_.range_noise_per_m_source = ValueSource::kFlag;
-    } else if (m.range_noise_per_m >= 0.0) {
-      report_.range_noise_per_m_source = ValueSource::kLog;
-    } else if (noise_.estimate_per_m() >= 0.0) {
-      m.range_noise_per_m = noise_.estimate_per_m();
-      report_.range_noise_per_m_source = ValueSource::kInferred;
-    } else {
-      report_.range_noise_per_m_source = ValueSource::kDefault;
-    }
-    report_.range_noise_per_m = m.range_noise_per_m;
-  }
+  void ApplyNoise(Scan& scan) { ResolveRangeNoise(options_.sensor, noise_, scan.sensor, report_); }
 
   void CountNoReturn(const Scan& scan) {
     for (const BeamStatus s : scan.status) report_.no_return_beams += s == BeamStatus::kMaxRange ? 1 : 0;
@@ -459,6 +430,36 @@ std::unique_ptr<LogReader> OpenCarmenLog(const std::string& path, const ReaderOp
 
 std::unique_ptr<LogReader> OpenMrptRawlog(const std::string& path, const ReaderOptions& options) {
   return ResolveSensorModel(OpenRawMrptRawlog(path, Validated(options)), options);
+}
+
+void ResolveRangeNoise(const SensorOverrides& given, const RangeNoiseEstimator& estimate,
+                       SensorModel& m, SensorReport& report) {
+  if (given.range_noise_m) {
+    m.range_noise_m = *given.range_noise_m;
+    report.range_noise_source = ValueSource::kFlag;
+  } else if (m.range_noise_m > 0.0) {
+    report.range_noise_source = ValueSource::kLog;
+  } else if (estimate.estimate() > 0.0) {
+    m.range_noise_m = estimate.estimate();
+    report.range_noise_source = ValueSource::kInferred;
+    report.range_noise_scans = static_cast<long>(estimate.scans());
+  } else {
+    m.range_noise_m = kDefaultRangeNoiseM;
+    report.range_noise_source = ValueSource::kDefault;
+  }
+  report.range_noise_m = m.range_noise_m;
+  if (given.range_noise_per_m) {
+    m.range_noise_per_m = *given.range_noise_per_m;
+    report.range_noise_per_m_source = ValueSource::kFlag;
+  } else if (m.range_noise_per_m >= 0.0) {
+    report.range_noise_per_m_source = ValueSource::kLog;
+  } else if (estimate.estimate_per_m() >= 0.0) {
+    m.range_noise_per_m = estimate.estimate_per_m();
+    report.range_noise_per_m_source = ValueSource::kInferred;
+  } else {
+    report.range_noise_per_m_source = ValueSource::kDefault;
+  }
+  report.range_noise_per_m = m.range_noise_per_m;
 }
 
 }  // namespace navmap::io

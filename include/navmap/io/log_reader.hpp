@@ -156,6 +156,13 @@ struct SensorReport {
   std::vector<std::string> notes;  ///< what was inferred or refused, in words
 };
 
+/// The range noise of a scan and its growth with range, into `m`, and where each came from, into
+/// `report`: the user's value (`given`); else the one `m` states (the log's; growth >= 0); else
+/// the estimate from the scans so far; else the default (0.01 m, and the paper's growth).
+/// OpenLog's readers and navmap_live (whose telegrams state neither) resolve them so.
+void ResolveRangeNoise(const SensorOverrides& given, const RangeNoiseEstimator& estimate,
+                       SensorModel& m, SensorReport& report);
+
 /// What a reader met on its way through the log.
 struct ReadDiagnostics {
   long records = 0;        ///< lines (CARMEN) or entries (rawlog) read, including skipped ones
