@@ -27,6 +27,24 @@ using namespace live_tools;  // NOLINT: the shared helpers of these tests
 // The files of this process go when it ends (one registration for the whole test program).
 const auto* const kRemoveFiles = ::testing::AddGlobalTestEnvironment(new RemoveFiles);
 
+// A CARMEN log of 40 scans of the box (3 m ahead, 2 m either side) at the origin: scan k's beam
+// of range r reads range(k, r), and its stamp is stamp(k).
+template <class Range, class Stamp>
+void WriteBoxLog(const std::string& path, Range&& range, Stamp&& stamp) {
+  std::ofstream out(path);
+  const navmap::Scan box = navmap::test::BoxScan();
+  for (int k = 0; k < 40; ++k) {
+    std::string line = "FLASER " + std::to_string(box.size());
+    char value[32];
+    for (const double r : box.ranges_m) {
+      std::snprintf(value, sizeof value, " %.3f", range(k, r));
+      line += value;
+    }
+    std::snprintf(value, sizeof value, "%.2f", stamp(k));
+    out << line << " 0 0 0 0 0 0 " << value << " host " << value << "\n";
+  }
+}
+
 
 TEST(LiveTools, ColaAEqualsReplay) { ExpectSameAsReplay("--fast", "", "live_cola_a"); }
 
@@ -41,6 +59,29 @@ TEST(LiveTools, ColaAWithOdometryEqualsReplayWithOdometry) {
 TEST(LiveTools, ColaBWithOdometryEqualsReplayWithOdometry) {
   ExpectSameAsReplay("--fast --protocol cola-b --odometry-port 0", "--protocol cola-b",
                      "live_cola_b_odometry");
+}
+
+// A scanner's clock always runs; many logs' stamps do not (csail, infinite-corridor and
+// laserazos have only zero or repeated ones). The emulator's clock goes on by 1 s where they do
+// not, and says so; navmap_live then pairs every scan with its odometry, none out of order
+// (before, it tracked the first scan and dropped the others as out of order).
+TEST(LiveTools, TheEmulatorsClockRunsWhereTheLogsStampsDoNot) {
+  const std::string log = Dir() + "zero_stamps.clf";
+  WriteBoxLog(log, [](int, double r) { return r; }, [](int) { return 0.0; });
+  Emulator emu("--fast --odometry-port 0", 120, log);
+  ASSERT_FALSE(emu.port.empty());
+  const int code = RunLive(emu, "", "live_zero_stamps");
+  const std::string out = ReadFile(Dir() + "live_zero_stamps.out");
+  ASSERT_EQ(code, 0) << out;
+  EXPECT_EQ(Count(out, "scans tracked"), 40) << out;
+  EXPECT_NE(out.find("40 scans paired, 0 without odometry, 0 bad lines, 0 out of order"),
+            std::string::npos)
+      << out;
+  EXPECT_EQ(emu.Close(), 0);
+  EXPECT_NE(emu.rest.find("served 40 scans (39 stamps not after the one before or beyond the "
+                          "clock's range: the clock went on by 1 s each)"),
+            std::string::npos)
+      << emu.rest;
 }
 
 // The telegrams do not state the range noise: without --range-noise-m it comes from the scans
@@ -132,22 +173,11 @@ TEST(LiveTools, TimErrorReadingsAreNoPoints) {
 // are tracked by the prediction, never mapped, and the summary counts them.
 TEST(LiveTools, GarbageScansAreCountedAndNotMapped) {
   const std::string log = Dir() + "garbage.clf";
-  {
-    std::ofstream out(log);
-    std::mt19937_64 rng(21);
-    std::uniform_real_distribution<double> range(0.5, 20.0);
-    const navmap::Scan box = navmap::test::BoxScan();  // 3 m ahead, 2 m either side
-    for (int k = 0; k < 40; ++k) {
-      std::string line = "FLASER " + std::to_string(box.size());
-      char value[32];
-      for (const double r : box.ranges_m) {
-        std::snprintf(value, sizeof value, " %.3f", k % 10 == 5 ? range(rng) : r);
-        line += value;
-      }
-      std::snprintf(value, sizeof value, "%.2f", 1.0 + 0.2 * k);
-      out << line << " 0 0 0 0 0 0 " << value << " host " << value << "\n";
-    }
-  }
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> range(0.5, 20.0);
+  WriteBoxLog(
+      log, [&](int k, double r) { return k % 10 == 5 ? range(rng) : r; },
+      [](int k) { return 1.0 + 0.2 * k; });
   Emulator emu("--fast", 120, log);
   ASSERT_FALSE(emu.port.empty());
   const int code = RunLive(emu, "", "live_garbage");

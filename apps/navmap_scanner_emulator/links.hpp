@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <boost/asio.hpp>
+#include <cmath>
 #include <deque>
 #include <functional>
 #include <memory>
@@ -26,12 +27,17 @@ using ErrorCode = boost::system::error_code;
 // The scans of the log, read one ahead so the sensor model is known before a client comes.
 // Scans without beams, which no telegram can carry, are skipped and counted (the CARMEN reader
 // already counts a `FLASER 0` line as corrupt).
+//
+// The scanner's clock of each scan: the log's time since its first scan. A real scanner's clock
+// always runs, but many logs' stamps do not (all zero, repeated, going back, not finite, or
+// jumping further than the clock can count): where a stamp is not after the one before, or more
+// than 2^32 us after it, the clock goes on by `untrusted_step_s` instead, and the scan is
+// counted, so that the client sees a running clock and can pair the odometry.
 class ScanSource {
  public:
-  ScanSource(const std::string& path, const navmap::io::BagOptions& bag)
-      : reader_(navmap::io::OpenLog(path, Options(bag))) {
+  ScanSource(const std::string& path, const navmap::io::BagOptions& bag, double untrusted_step_s)
+      : reader_(navmap::io::OpenLog(path, Options(bag))), untrusted_step_s_(untrusted_step_s) {
     ReadNext();
-    if (have_next_) first_stamp_s_ = next_.stamp_s;
   }
   static navmap::io::ReaderOptions Options(const navmap::io::BagOptions& bag) {
     navmap::io::ReaderOptions options;
@@ -40,28 +46,47 @@ class ScanSource {
   }
   [[nodiscard]] const navmap::Scan* Peek() const { return have_next_ ? &next_ : nullptr; }
   void Advance() {
-    prev_stamp_s_ = next_.stamp_s;
+    prev_clock_s_ = next_clock_s_;
     ReadNext();
     ++served_;
   }
   [[nodiscard]] long skipped_empty() const { return skipped_empty_; }
   /// Records of the log its reader counted as corrupt and skipped (e.g. a `FLASER 0` line).
   [[nodiscard]] long corrupt() const { return reader_->diagnostics().corrupt; }
-  [[nodiscard]] double first_stamp_s() const { return first_stamp_s_; }
-  [[nodiscard]] double prev_stamp_s() const { return prev_stamp_s_; }
+  /// The scanner's clock of the next scan (Peek) and of the one before it [s since the first].
+  [[nodiscard]] double next_clock_s() const { return next_clock_s_; }
+  [[nodiscard]] double prev_clock_s() const { return prev_clock_s_; }
+  /// Scans read so far whose stamp was not after the one before (the clock went on by the step).
+  [[nodiscard]] long untrusted_stamps() const { return untrusted_stamps_; }
+  [[nodiscard]] double untrusted_step_s() const { return untrusted_step_s_; }
   [[nodiscard]] long served() const { return served_; }
 
  private:
   void ReadNext() {
     while ((have_next_ = reader_->Next(next_)) && next_.size() == 0) ++skipped_empty_;
+    if (!have_next_) return;
+    const double stamp = next_.stamp_s;
+    if (read_ > 0) {
+      // A step the scanner's 32-bit microsecond clock cannot carry (2^32 us, 71.6 min) is no
+      // scanner's either (e.g. a stamp that jumps to 4294967295).
+      const double step = stamp - last_stamp_s_;
+      const bool runs = std::isfinite(step) && step > 0.0 && step < kClockWrapS;
+      next_clock_s_ += runs ? step : untrusted_step_s_;
+      untrusted_stamps_ += runs ? 0 : 1;
+    }
+    // A stamp that is not finite is no reference for the next one: the last finite one stays.
+    if (std::isfinite(stamp)) last_stamp_s_ = stamp;
+    ++read_;
   }
 
+  static constexpr double kClockWrapS = 4294.967296;  // 2^32 us
   std::unique_ptr<navmap::io::LogReader> reader_;
+  double untrusted_step_s_;
   long skipped_empty_ = 0;
   navmap::Scan next_;
   bool have_next_ = false;
-  double first_stamp_s_ = 0.0, prev_stamp_s_ = 0.0;
-  long served_ = 0;
+  long read_ = 0, untrusted_stamps_ = 0, served_ = 0;
+  double last_stamp_s_ = 0.0, next_clock_s_ = 0.0, prev_clock_s_ = 0.0;
 };
 
 using Handler = std::function<void(const ErrorCode&, std::size_t)>;

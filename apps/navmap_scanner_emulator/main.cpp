@@ -199,7 +199,7 @@ class Server {
       return Finish();
     }
     const long k = source_.served();
-    const std::uint32_t time_us = ScannerClockUs(*scan, k);
+    const std::uint32_t time_us = ScannerClockUs(k);
     std::vector<std::uint8_t> bytes;
     if (serial()) {
       bytes = live::EncodeLms2xxMeasurement(*scan, lms2xx_encoding_);
@@ -290,10 +290,10 @@ class Server {
 
   // The scanner's time since start-up for scan k [us]: the log's time since its first scan or,
   // with --clock host, real time since the emulator started (or last restarted its clock).
-  std::uint32_t ScannerClockUs(const navmap::Scan& scan, long k) {
+  std::uint32_t ScannerClockUs(long k) {
     if (!opt_.host_clock) {
-      return static_cast<std::uint32_t>(
-          std::llround((scan.stamp_s - source_.first_stamp_s()) * 1e6));
+      WarnOnce();
+      return static_cast<std::uint32_t>(std::llround(source_.next_clock_s() * 1e6));
     }
     const auto now = std::chrono::steady_clock::now();
     if (k == 0) clock_zero_ = now - kBootTime;
@@ -331,6 +331,11 @@ class Server {
     }
     if (source_.corrupt() > 0) {
       std::printf(" (%ld corrupt records of the log skipped)", source_.corrupt());
+    }
+    if (source_.untrusted_stamps() > 0) {
+      std::printf(" (%ld stamps not after the one before or beyond the clock's range: the clock "
+                  "went on by %.6g s each)",
+                  source_.untrusted_stamps(), source_.untrusted_step_s());
     }
     std::printf("\n");
     std::fflush(stdout);
@@ -442,7 +447,17 @@ class Server {
     if (opt_.rate_hz > 0) return 1.0 / opt_.rate_hz;
     const navmap::Scan* next = source_.Peek();
     if (next == nullptr) return 0.0;
-    return std::clamp((next->stamp_s - source_.prev_stamp_s()) / opt_.speed, 0.0, 10.0);
+    return std::clamp((source_.next_clock_s() - source_.prev_clock_s()) / opt_.speed, 0.0, 10.0);
+  }
+  // Said once, when the first scan whose stamp does not run is served.
+  void WarnOnce() {
+    if (warned_ || source_.untrusted_stamps() == 0) return;
+    warned_ = true;
+    std::fprintf(stderr,
+                 "navmap_scanner_emulator: warning: %s: scan %ld's stamp is not after the one "
+                 "before, or 2^32 us or more after it (the log's stamps are zero, repeated, go "
+                 "back or jump): the scanner clock goes on by %.6g s for each such scan\n",
+                 opt_.log.c_str(), source_.served(), source_.untrusted_step_s());
   }
 
   asio::io_context& io_;
@@ -466,6 +481,7 @@ class Server {
   std::array<std::uint8_t, 4096> buf_{};
   std::deque<Piece> queue_;
   std::string where_;
+  bool warned_ = false;  // of stamps that do not run
   bool streaming_ = false, writing_ = false, scan_sent_ = false, finishing_ = false,
        dropped_ = false;
   long queued_ = 0, faults_ = 0, silenced_ = 0;
@@ -473,7 +489,9 @@ class Server {
 };
 
 int Serve(const Options& opt) {
-  ScanSource source(opt.log, opt.bag);
+  // Where the log's stamps do not run, its scans come 1 s apart on the scanner's clock (the
+  // keyframe logs' pace), or at --rate-hz.
+  ScanSource source(opt.log, opt.bag, opt.rate_hz > 0 ? 1.0 / opt.rate_hz : 1.0);
   const navmap::Scan* first = source.Peek();
   if (first == nullptr) throw navmap::ParseError(opt.log, 0, "the log has no scans");
   asio::io_context io;

@@ -94,12 +94,12 @@ struct Emulator {
       odometry_port = Rest(line, ":");
     }
   }
+  std::string rest;  // what it printed after its first lines, once closed (its "served ...")
   // Waits for the emulator's end; returns its exit code.
   int Close() {
     if (pipe == nullptr) return -1;
     char line[512];
-    while (std::fgets(line, sizeof line, pipe) != nullptr) {
-    }
+    while (std::fgets(line, sizeof line, pipe) != nullptr) rest += line;
     const int status = pclose(pipe);
     pipe = nullptr;
     return Exit(status);
