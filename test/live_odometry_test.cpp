@@ -33,6 +33,24 @@ TEST(OdometryBuffer, InterpolatesBetweenSamplesAndAcrossThePiWrap) {
   EXPECT_EQ(b.stats().interpolated, 3);
 }
 
+// Samples far apart (a keyframe log's odometry, one sample per scan): a stamp within a
+// microsecond of a sample, as the scan sent with it has after a round trip through text, is that
+// sample's pose; between them, the gap is still refused.
+TEST(OdometryBuffer, ASampleWithinAMicrosecondIsAtTheStamp) {
+  OdometryBuffer b;  // max_gap_s 1
+  ASSERT_TRUE(b.Push(10.0, Pose2(0, 0, 0)));
+  ASSERT_TRUE(b.Push(13.0, Pose2(3, 0, 0)));
+  ASSERT_TRUE(b.Push(16.0, Pose2(6, 0, 0)));
+  const auto before = b.At(std::nextafter(13.0, 0.0));
+  ASSERT_TRUE(before);
+  EXPECT_EQ(before->x(), 3.0);
+  const auto after = b.At(13.0 + 0.9e-6);
+  ASSERT_TRUE(after);
+  EXPECT_EQ(after->x(), 3.0);
+  EXPECT_FALSE(b.At(13.0 - 2e-6));
+  EXPECT_FALSE(b.At(14.5));
+}
+
 TEST(OdometryBuffer, RefusesWhatItCannotKnow) {
   OdometryBufferParams p;
   p.max_gap_s = 0.5;

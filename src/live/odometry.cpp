@@ -81,12 +81,20 @@ std::optional<Pose2> OdometryBuffer::At(double stamp_s) {
     else
       hi = mid;
   }
+  // A sample within a microsecond of the stamp, the resolution of the scanners' clocks and of
+  // the odometry lines, is at the stamp: its pose, however far its neighbours are (a scan and
+  // the odometry sample sent with it, one stamp written in text, the other counted in us).
+  constexpr double kSameInstantS = 1e-6;
   const OdometrySample& b = samples_[lo];
-  if (b.stamp_s == stamp_s || lo == 0) {
+  if (b.stamp_s - stamp_s <= kSameInstantS || lo == 0) {
     ++stats_.interpolated;
     return b.T_odom_robot;
   }
   const OdometrySample& a = samples_[lo - 1];
+  if (stamp_s - a.stamp_s <= kSameInstantS) {
+    ++stats_.interpolated;
+    return a.T_odom_robot;
+  }
   if (b.stamp_s - a.stamp_s > params_.max_gap_s) {
     ++stats_.misses;
     return std::nullopt;
