@@ -60,6 +60,10 @@ class ScanSource {
   [[nodiscard]] long untrusted_stamps() const { return untrusted_stamps_; }
   [[nodiscard]] double untrusted_step_s() const { return untrusted_step_s_; }
   [[nodiscard]] long served() const { return served_; }
+  /// The sensor model the reader used so far, and where each value came from.
+  [[nodiscard]] const navmap::io::SensorReport& sensor_report() const {
+    return reader_->sensor_report();
+  }
 
  private:
   void ReadNext() {

@@ -236,9 +236,8 @@ class Server {
     ep.protocol = cola();
     ep.command = command;
     ep.scan_counter = static_cast<std::uint32_t>(k);
-    ep.no_return_value = device_ != nullptr && std::string(device_->family).rfind("TiM", 0) == 0
-                             ? 2
-                             : 0;
+    ep.no_return_value =
+        device_ != nullptr && std::string(device_->family).rfind("TiM", 0) == 0 ? 2 : 0;
     std::vector<std::uint8_t> out;
     const std::vector<std::int16_t> layers = Layers();
     navmap::Scan tilted;
@@ -249,8 +248,8 @@ class Server {
             layers[j] * (device_ != nullptr ? device_->layer_step_deg : 0.01) * kPi / 180.0;
         for (double& r : tilted.ranges_m) r /= std::cos(elevation_rad);
       }
-      ep.telegram_counter = static_cast<std::uint32_t>(k * static_cast<long>(layers.size()) +
-                                                       static_cast<long>(j));
+      ep.telegram_counter =
+          static_cast<std::uint32_t>(k * static_cast<long>(layers.size()) + static_cast<long>(j));
       ep.time_us = time_us + static_cast<std::uint32_t>(j) * 1000U;
       ep.layer_angle = layers[j];
       const std::vector<std::uint8_t> t = live::EncodeLmdScandata(j == 0 ? scan : tilted, ep);
@@ -266,10 +265,10 @@ class Server {
     if (device_ == nullptr || device_->layers == 1) return {0};
     if (device_->layers == 4) return {0, -250, 250, -500};
     std::vector<std::int16_t> raw;
-    for (int i = 0; i < device_->layers; ++i) raw.push_back(static_cast<std::int16_t>(-2638 + 125 * i));
-    const auto nearest = std::min_element(raw.begin(), raw.end(), [](auto a, auto b) {
-      return std::abs(a) < std::abs(b);
-    });
+    for (int i = 0; i < device_->layers; ++i)
+      raw.push_back(static_cast<std::int16_t>(-2638 + 125 * i));
+    const auto nearest = std::min_element(raw.begin(), raw.end(),
+                                          [](auto a, auto b) { return std::abs(a) < std::abs(b); });
     std::rotate(raw.begin(), nearest, raw.end());
     return raw;
   }
@@ -333,9 +332,10 @@ class Server {
       std::printf(" (%ld corrupt records of the log skipped)", source_.corrupt());
     }
     if (source_.untrusted_stamps() > 0) {
-      std::printf(" (%ld stamps not after the one before or beyond the clock's range: the clock "
-                  "went on by %.6g s each)",
-                  source_.untrusted_stamps(), source_.untrusted_step_s());
+      std::printf(
+          " (%ld stamps not after the one before or beyond the clock's range: the clock "
+          "went on by %.6g s each)",
+          source_.untrusted_stamps(), source_.untrusted_step_s());
     }
     std::printf("\n");
     std::fflush(stdout);
@@ -471,7 +471,7 @@ class Server {
   static constexpr int kResetPauseMs = 500;  // quiet before the --drop-after-bytes reset
   PtyLink* pty_ = nullptr;                   // lms2xx: the link, as a pseudo-terminal
   unsigned line_baud_ = opt_.baud;  // lms2xx: the scanner's speed now (--baud, then as asked)
-  const live::Lms2xxEncodeParams lms2xx_encoding_ = Lms2xxEncodingOf(opt_);  // lms2xx
+  const live::Lms2xxEncodeParams lms2xx_encoding_ = Lms2xxEncodingOf(opt_);   // lms2xx
   const live::SickDevice* const device_ = live::FindSickDevice(opt_.device);  // TCP
   asio::steady_timer timer_, pace_;
   std::unique_ptr<Link> link_;
@@ -499,7 +499,7 @@ int Serve(const Options& opt) {
   std::printf("%s\n", server.where().c_str());
   const navmap::Pose2& m = first->T_robot_sensor;
   // The flags navmap_live takes for this log; a value the log does not give (no maximum range,
-  // no noise) is left out, so that the line can be passed on as it is.
+  // no stated noise) is left out, so that the line can be passed on as it is.
   const navmap::SensorModel& sensor = first->sensor;
   std::string flags;
   const auto add = [&flags](const char* flag, double value) {
@@ -510,15 +510,17 @@ int Serve(const Options& opt) {
   if (std::isfinite(sensor.max_range_m) && sensor.max_range_m > 0.0) {
     add("--max-range-m", sensor.max_range_m);
   }
-  if (std::isfinite(sensor.range_noise_m) && sensor.range_noise_m > 0.0) {
+  // The noise only when the log states it: navmap_live estimates it from the scans as the
+  // reader here did (from fewer scans: what it read ahead).
+  if (source.sensor_report().range_noise_source == navmap::io::ValueSource::kLog &&
+      std::isfinite(sensor.range_noise_m) && sensor.range_noise_m > 0.0) {
     add("--range-noise-m", sensor.range_noise_m);
   }
   if (std::isfinite(sensor.min_range_m) && sensor.min_range_m >= 0.0) {
     add("--min-range-m", sensor.min_range_m);
   }
-  std::printf("sensor: %s--sensor-pose %.9g,%.9g,%.9g (step %.6g deg, %zu beams)\n",
-              flags.c_str(), m.x(), m.y(), m.theta(), sensor.angular_resolution_rad * 180.0 / kPi,
-              first->size());
+  std::printf("sensor: %s--sensor-pose %.9g,%.9g,%.9g (step %.6g deg, %zu beams)\n", flags.c_str(),
+              m.x(), m.y(), m.theta(), sensor.angular_resolution_rad * 180.0 / kPi, first->size());
   if (server.odometry() != nullptr) {
     std::printf("odometry on 127.0.0.1:%u\n", static_cast<unsigned>(server.odometry()->port()));
   }

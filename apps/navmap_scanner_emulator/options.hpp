@@ -16,8 +16,8 @@ enum class Protocol { kColaA, kColaB, kLms2xx };
 struct Options {
   std::string log;
   navmap::io::BagOptions bag;  // ROS bags: topics and frames
-  int port = 2111;         // TCP scanner port
-  int odometry_port = -1;  // >= 0: serve the log's odometry as text lines on this port
+  int port = 2111;             // TCP scanner port
+  int odometry_port = -1;      // >= 0: serve the log's odometry as text lines on this port
   Protocol protocol = Protocol::kColaA;
   double measuring_range_m = 80.0;  // lms2xx: 8, 16, 32 (mm) or 80 (cm): unit and range bits
   unsigned baud = 9600;         // lms2xx: the speed at start; bytes are paced at baud / 10 per s
