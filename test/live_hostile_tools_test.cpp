@@ -13,12 +13,12 @@
 #include <unistd.h>
 
 #include <atomic>
-#include <cmath>
-#include <chrono>
 #include <cctype>
+#include <chrono>
+#include <cmath>
 #include <csignal>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -192,8 +192,7 @@ std::vector<std::uint8_t> FarScanTelegram() {
     const double s = std::sin(0.1 * static_cast<double>(i));
     ranges[i] = 920.0 + 70.0 * s * s;
   }
-  const navmap::Scan scan =
-      navmap::Scan::FromUniform(-1.5707963, 3.14159265 / 360, ranges, sensor);
+  const navmap::Scan scan = navmap::Scan::FromUniform(-1.5707963, 3.14159265 / 360, ranges, sensor);
   navmap::live::LmdEncodeParams e;
   return navmap::live::EncodeLmdScandata(scan, e);
 }
@@ -215,12 +214,15 @@ TEST(LiveHostile, ScansOfOneKilometreKeepMemoryBoundedAndSigintPrompt) {
   constexpr double kSigintToExitBoundMs = 2000.0;
 #endif
   EXPECT_LT(r.sigint_to_exit_ms, kSigintToExitBoundMs) << r.out;
-  // 342 MiB in Release. AddressSanitizer adds its shadow memory and keeps up to 256 MiB of freed
-  // blocks in quarantine (the correlative search frees a raster per scan), so its bound is wider.
+  // 165 MiB in Release. Before the polygon index kept one marker per cell seen free, each stored
+  // 1 km scan added its id to every cell it covered: 345 MiB with --range-noise-m 0.05, 535 MiB
+  // with the noise inferred from these scans (0.55 m), as more of them were stored.
+  // AddressSanitizer adds its shadow memory and keeps up to 256 MiB of freed blocks in quarantine
+  // (the correlative search frees a raster per scan), so its bound is wider.
 #if defined(__SANITIZE_ADDRESS__)
   constexpr long kMaxRssKb = 900L * 1024;
 #else
-  constexpr long kMaxRssKb = 500L * 1024;
+  constexpr long kMaxRssKb = 300L * 1024;
 #endif
   EXPECT_LT(r.max_rss_kb, kMaxRssKb) << r.out;
   // Reading waits while scans are queued: at most one 4 KiB chunk's scans (2 here) are left.
@@ -233,8 +235,8 @@ TEST(LiveHostile, ScansOfOneKilometreKeepMemoryBoundedAndSigintPrompt) {
 
 int RunArgs(const std::string& args, std::string& out) {
   const std::string path = OutPath("cli");
-  const int status = std::system(("timeout 20 " NAVMAP_LIVE_BIN " " + args + " > " + path +
-                                  " 2>&1").c_str());
+  const int status =
+      std::system(("timeout 20 " NAVMAP_LIVE_BIN " " + args + " > " + path + " 2>&1").c_str());
   out = Slurp(path);
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
@@ -270,8 +272,9 @@ TEST(LiveHostile, EmulatorRefusesSpeedsAndRatesOutsideTheirRanges) {
   };
   for (const auto& [args, message] : cases) {
     const std::string path = OutPath("emulator_cli");
-    const int status = std::system(("timeout 20 " NAVMAP_EMULATOR_BIN " x.clf " +
-                                    std::string(args) + " > " + path + " 2>&1").c_str());
+    const int status = std::system(
+        ("timeout 20 " NAVMAP_EMULATOR_BIN " x.clf " + std::string(args) + " > " + path + " 2>&1")
+            .c_str());
     const std::string out = Slurp(path);
     EXPECT_EQ(WIFEXITED(status) ? WEXITSTATUS(status) : -1, 2) << args << ": " << out;
     EXPECT_NE(out.find(std::string("navmap_scanner_emulator: error: ") + message),
@@ -298,7 +301,8 @@ TEST(LiveHostile, EmulatorSkipsScansWithoutBeams) {
   }
   const std::string out_path = OutPath("flaser0_emulator");
   FILE* emu = popen(("timeout 60 " NAVMAP_EMULATOR_BIN " " + log + " --port 0 --fast > " +
-                     out_path + " 2>&1 & sleep 0.5; cat " + out_path).c_str(),
+                     out_path + " 2>&1 & sleep 0.5; cat " + out_path)
+                        .c_str(),
                     "r");
   ASSERT_NE(emu, nullptr);
   char line[512] = {0};

@@ -16,7 +16,7 @@ namespace navmap::map_detail {
 
 /// What a map segment is refitted from, parallel to MapState::segments.
 struct SegmentState {
-  LineMoments moments;   ///< every point merged into the segment, map frame
+  LineMoments moments;         ///< every point merged into the segment, map frame
   float range_noise_m = 0.0f;  ///< range noise of the sensors that saw it (the largest)
   EndpointKind seen_start = EndpointKind::kUnknown;  ///< label from the scans (no corners)
   EndpointKind seen_end = EndpointKind::kUnknown;
@@ -45,7 +45,11 @@ struct MapState {
   GridIndex segment_index;
   /// Bounds of every segment extent ever indexed (never shrinks): ray casts are clipped to it.
   Eigen::Vector2d segment_lo{1e300, 1e300}, segment_hi{-1e300, -1e300};
+  /// Cells a stored polygon's boundary crosses hold its id; a cell wholly inside one holds the
+  /// interior marker instead, and no later polygon's id (see IndexPolygon).
   GridIndex polygon_index;
+  /// The stored polygons by the cell of the pose they were taken from.
+  GridIndex polygon_pose_index;
   std::unordered_map<std::uint64_t, PointCell> points;
   std::vector<StoredPolygon> polygons;
 };

@@ -221,7 +221,8 @@ MapMemory NavMap::Memory() const {
   MapMemory mem;
   mem.segments = m.segments.capacity() * sizeof(MapSegment) +
                  m.states.capacity() * sizeof(map_detail::SegmentState);
-  mem.index = m.segment_index.MemoryBytes() + m.polygon_index.MemoryBytes();
+  mem.index = m.segment_index.MemoryBytes() + m.polygon_index.MemoryBytes() +
+              m.polygon_pose_index.MemoryBytes();
   mem.points = map_detail::HashBytes(m.points);
   mem.visibility = m.polygons.capacity() * sizeof(map_detail::StoredPolygon);
   for (const auto& poly : m.polygons)

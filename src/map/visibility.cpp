@@ -65,16 +65,21 @@ StoredPolygon Compact(const std::vector<Eigen::Vector2d>& poly, const Pose2& T_m
 
 /// True when a stored polygon was taken near T_map_sensor (within the distance and angle gates).
 bool NearStoredPose(const MapState& map, const Pose2& T_map_sensor) {
-  const std::vector<int>* ids =
-      map.polygon_index.Find(CellOf(T_map_sensor.translation(), map.params.cell_size_m));
-  if (ids == nullptr) return false;
-  return std::any_of(ids->begin(), ids->end(), [&](int id) {
-    if (id == kInteriorCell) return false;
-    const auto& pose = map.polygons[static_cast<std::size_t>(id)].pose;
-    const double d = std::hypot(T_map_sensor.x() - pose[0], T_map_sensor.y() - pose[1]);
-    const double turn = std::abs(WrapAngle(T_map_sensor.theta() - pose[2]));
-    return d < map.params.visibility_min_distance_m && turn < map.params.visibility_min_angle_rad;
-  });
+  const double reach = map.params.visibility_min_distance_m;
+  const Eigen::Vector2d at = T_map_sensor.translation();
+  const double cell = map.params.cell_size_m;
+  bool near = false;
+  map.polygon_pose_index.ForEachInBox(
+      CellOf(at - Eigen::Vector2d::Constant(reach), cell),
+      CellOf(at + Eigen::Vector2d::Constant(reach), cell), [&](const std::vector<int>& ids) {
+        near = near || std::any_of(ids.begin(), ids.end(), [&](int id) {
+                 const auto& pose = map.polygons[static_cast<std::size_t>(id)].pose;
+                 const double d = std::hypot(at.x() - pose[0], at.y() - pose[1]);
+                 const double turn = std::abs(WrapAngle(T_map_sensor.theta() - pose[2]));
+                 return d < reach && turn < map.params.visibility_min_angle_rad;
+               });
+      });
+  return near;
 }
 
 /// Whether at least `min_fraction` of the sample points of the scan's free area (at 20, 55 and
@@ -122,8 +127,7 @@ std::vector<Eigen::Vector2d> ScanPolygon(const Scan& scan, const MapParams& p) {
   return poly;
 }
 
-std::vector<Eigen::Vector2d> SimplifyRing(const std::vector<Eigen::Vector2d>& ring,
-                                          double tol_m) {
+std::vector<Eigen::Vector2d> SimplifyRing(const std::vector<Eigen::Vector2d>& ring, double tol_m) {
   const std::size_t n = ring.size();
   if (n < 4) return ring;
   std::vector<bool> keep(n + 1, false);
@@ -174,11 +178,17 @@ bool SeenFree(const MapState& map, const Eigen::Vector2d& p) {
 }
 
 void IndexPolygon(MapState& map, int id) {
-  ForEachCellOfPolygon(map.polygons[static_cast<std::size_t>(id)].vertices, map.params.cell_size_m,
-                       [&](Cell c, bool interior) {
-                         map.polygon_index.Add(c, id);
-                         if (interior) map.polygon_index.Add(c, kInteriorCell);
-                       });
+  const StoredPolygon& poly = map.polygons[static_cast<std::size_t>(id)];
+  const double cell = map.params.cell_size_m;
+  map.polygon_pose_index.Add(CellOf(Eigen::Vector2d(poly.pose[0], poly.pose[1]), cell), id);
+  // A cell wholly inside a stored polygon is free whatever else covers it: it holds the marker
+  // and takes no further ids, so the index grows with the area seen and not with how often it
+  // is seen (scans of 1 km, each stored, held 1.5 million ids apiece).
+  ForEachCellOfPolygon(poly.vertices, cell, [&](Cell c, bool interior) {
+    const std::vector<int>* ids = map.polygon_index.Find(c);
+    if (ids != nullptr && std::find(ids->begin(), ids->end(), kInteriorCell) != ids->end()) return;
+    map.polygon_index.Add(c, interior ? kInteriorCell : id);
+  });
 }
 
 bool AddsFreeSpace(const MapState& map, const Scan& scan, const Pose2& T_map_sensor) {
