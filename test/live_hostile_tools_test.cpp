@@ -252,6 +252,8 @@ TEST(LiveHostile, TimeoutsAndRangesOutsideTheirRangesAreRefused) {
       {"--max-range-m 1e9", "--max-range-m: must be in (0, 1000] m"},
       {"--min-range-m 1e300", "--min-range-m: must be in [0, 1000) m"},
       {"--range-noise-m inf", "--range-noise-m: not a number"},
+      {"--range-noise-m 5", "--range-noise-m: must be in [0.0001, 1] m"},
+      {"--range-noise-m 0.00001", "--range-noise-m: must be in [0.0001, 1] m"},
       {"--range-noise-per-m -0.001", "--range-noise-per-m: must be in [0, 1] m per m"},
       {"--range-noise-per-m 2", "--range-noise-per-m: must be in [0, 1] m per m"},
   };

@@ -15,6 +15,7 @@
 #include "navmap/live/live_tracker.hpp"
 #include "navmap/live/lms2xx.hpp"
 #include "navmap/live/stream_client.hpp"
+#include "navmap/scan/range_noise.hpp"
 
 namespace navmap_live {
 
@@ -256,8 +257,11 @@ inline bool TakeRangeFlag(navmap_apps::ArgParser& args, Options& o) {
       args.Fail("--min-range-m: must be in [0, 1000) m");
   } else if (a == "--range-noise-m") {
     o.sensor.range_noise_m = args.Number();
-    if (!(o.sensor.range_noise_m > 0 && o.sensor.range_noise_m <= kMaxRangeM))
-      args.Fail("--range-noise-m: must be in (0, 1000] m");
+    // The readers' limits (SensorOverrides), so that a value the replay takes, live takes.
+    if (!(o.sensor.range_noise_m >= navmap::kMinRangeNoiseM &&
+          o.sensor.range_noise_m <= navmap::kMaxRangeNoiseM)) {
+      args.Fail("--range-noise-m: must be in [0.0001, 1] m");
+    }
     o.noise.range_noise_m = o.sensor.range_noise_m;
   } else if (a == "--range-noise-per-m") {
     o.noise.range_noise_per_m = args.Number();
