@@ -1,7 +1,5 @@
 // Live odometry: the odometry buffer (interpolation, what it refuses, pruning) and the text
 // stream of 'stamp x y theta' lines (parsing, formatting, chunked reading, fuzzed bytes).
-#include "navmap/live/odometry.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -11,6 +9,7 @@
 #include <vector>
 
 #include "navmap/geometry/angles.hpp"
+#include "navmap/live/odometry.hpp"
 
 namespace navmap::live {
 namespace {
@@ -49,6 +48,17 @@ TEST(OdometryBuffer, ASampleWithinAMicrosecondIsAtTheStamp) {
   EXPECT_EQ(after->x(), 3.0);
   EXPECT_FALSE(b.At(13.0 - 2e-6));
   EXPECT_FALSE(b.At(14.5));
+  // At the ends too: the sample, not an extrapolation, and the newest covers such a stamp.
+  const long extrapolated = b.stats().extrapolated;
+  const auto newest = b.At(16.0 + 0.9e-6);
+  ASSERT_TRUE(newest);
+  EXPECT_EQ(newest->x(), 6.0);
+  const auto oldest = b.At(10.0 - 0.9e-6);
+  ASSERT_TRUE(oldest);
+  EXPECT_EQ(oldest->x(), 0.0);
+  EXPECT_EQ(b.stats().extrapolated, extrapolated);
+  EXPECT_TRUE(b.Covers(16.0 + 0.9e-6));
+  EXPECT_FALSE(b.Covers(16.0 + 2e-6));
 }
 
 TEST(OdometryBuffer, RefusesWhatItCannotKnow) {

@@ -2,10 +2,12 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <vector>
 
+#include "map_state.hpp"
 #include "navmap/map/nav_map.hpp"
 #include "navmap/sim/simulator.hpp"
 #include "support/map_fixtures.hpp"
@@ -87,6 +89,51 @@ TEST(NavMap, ClassifiesFreeBetweenSensorAndWallsOccupiedOnWallsUnknownElsewhere)
                                                 {15.0, 7.0}, {10.5, 1.5}, {25.0, 4.0},  // outside
                                                 {2.5, 2.5},  {6.75, 6.0}, {3.0, 6.0}};  // in boxes
   for (const auto& p : unknown) EXPECT_EQ(map.Classify(p), Occupancy::kUnknown) << p.transpose();
+}
+
+// The index answers as the polygons do: a point is seen free exactly when a stored polygon holds
+// it (even-odd, over all of them), at every point of a 0.23 m lattice over the room's polygons.
+// The index keeps only a marker in a cell wholly inside one polygon, and the ids of the polygons
+// whose boundary crosses the others.
+TEST(MapVisibility, SeenFreeIsWhetherAStoredPolygonHoldsThePoint) {
+  const NavMap& map = Room().mapper.map;
+  const std::vector<VisibilityPolygon> polygons = map.VisibilityPolygons();
+  ASSERT_GE(polygons.size(), 4u);
+  Eigen::Vector2d lo = polygons[0].vertices[0], hi = lo;
+  for (const auto& poly : polygons) {
+    for (const auto& v : poly.vertices) {
+      lo = lo.cwiseMin(v);
+      hi = hi.cwiseMax(v);
+    }
+  }
+  const auto holds = [](const std::vector<Eigen::Vector2d>& v, const Eigen::Vector2d& p) {
+    bool inside = false;
+    for (std::size_t i = 0, j = v.size() - 1; i < v.size(); j = i++) {
+      if ((v[i].y() > p.y()) != (v[j].y() > p.y()) &&
+          p.x() < (v[j].x() - v[i].x()) * (p.y() - v[i].y()) / (v[j].y() - v[i].y()) + v[i].x()) {
+        inside = !inside;
+      }
+    }
+    return inside;
+  };
+  const map_detail::MapState& state = detail::MapAccess::State(map);
+  int points = 0, free = 0, wrong = 0;
+  for (double x = lo.x() - 0.5; x <= hi.x() + 0.5; x += 0.23) {
+    for (double y = lo.y() - 0.5; y <= hi.y() + 0.5; y += 0.23) {
+      const Eigen::Vector2d p(x, y);
+      const bool expected =
+          std::any_of(polygons.begin(), polygons.end(),
+                      [&](const VisibilityPolygon& q) { return holds(q.vertices, p); });
+      ++points;
+      free += expected ? 1 : 0;
+      if (map_detail::SeenFree(state, p) != expected && ++wrong <= 5) {
+        ADD_FAILURE() << p.transpose() << ": index says " << !expected;
+      }
+    }
+  }
+  EXPECT_EQ(wrong, 0) << "of " << points << " points";
+  EXPECT_GT(free, points / 4) << points;
+  EXPECT_LT(free, points);
 }
 
 }  // namespace

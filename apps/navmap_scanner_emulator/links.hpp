@@ -74,7 +74,8 @@ class ScanSource {
       // A step the scanner's 32-bit microsecond clock cannot carry (2^32 us, 71.6 min) is no
       // scanner's either (e.g. a stamp that jumps to 4294967295).
       const double step = stamp - last_stamp_s_;
-      const bool runs = std::isfinite(step) && step > 0.0 && step < kClockWrapS;
+      // Nor does a step below the telegram's 1 us tick: the stamp would repeat.
+      const bool runs = std::isfinite(step) && step >= 1e-6 && step < kClockWrapS;
       next_clock_s_ += runs ? step : untrusted_step_s_;
       untrusted_stamps_ += runs ? 0 : 1;
     }

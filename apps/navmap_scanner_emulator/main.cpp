@@ -29,6 +29,7 @@
 #include "navmap/live/lms2xx.hpp"
 #include "navmap/live/odometry.hpp"
 #include "navmap/live/sick_devices.hpp"
+#include "navmap/scan/range_noise.hpp"
 #include "options.hpp"
 
 namespace navmap_scanner_emulator {
@@ -510,10 +511,11 @@ int Serve(const Options& opt) {
   if (std::isfinite(sensor.max_range_m) && sensor.max_range_m > 0.0) {
     add("--max-range-m", sensor.max_range_m);
   }
-  // The noise only when the log states it: navmap_live estimates it from the scans as the
-  // reader here did (from fewer scans: what it read ahead).
+  // The noise only when the log states it, and within what navmap_live takes: otherwise it
+  // estimates it from the scans as the reader here did (from fewer scans: what it read ahead).
   if (source.sensor_report().range_noise_source == navmap::io::ValueSource::kLog &&
-      std::isfinite(sensor.range_noise_m) && sensor.range_noise_m > 0.0) {
+      sensor.range_noise_m >= navmap::kMinRangeNoiseM &&
+      sensor.range_noise_m <= navmap::kMaxRangeNoiseM) {
     add("--range-noise-m", sensor.range_noise_m);
   }
   if (std::isfinite(sensor.min_range_m) && sensor.min_range_m >= 0.0) {

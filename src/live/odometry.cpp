@@ -45,6 +45,17 @@ std::optional<Pose2> OdometryBuffer::At(double stamp_s) {
     return std::nullopt;
   }
   const OdometrySample& first = samples_.front();
+  const OdometrySample& last = samples_.back();
+  // A sample within kSameInstantS of the stamp is at the stamp: its pose, however far its
+  // neighbours are.
+  if (first.stamp_s - stamp_s > 0.0 && first.stamp_s - stamp_s <= kSameInstantS) {
+    ++stats_.interpolated;
+    return first.T_odom_robot;
+  }
+  if (stamp_s - last.stamp_s > 0.0 && stamp_s - last.stamp_s <= kSameInstantS) {
+    ++stats_.interpolated;
+    return last.T_odom_robot;
+  }
   if (stamp_s < first.stamp_s) {
     // Just before the oldest sample (a scan stamped a moment before the first odometry):
     // extrapolated back as far as forward; with one sample, that sample.
@@ -58,7 +69,6 @@ std::optional<Pose2> OdometryBuffer::At(double stamp_s) {
     }
     return Lerp(first, samples_[1], stamp_s);
   }
-  const OdometrySample& last = samples_.back();
   if (stamp_s > last.stamp_s) {
     // Just past the newest sample: extrapolated at the last velocity; with one sample (or
     // after a gap), that sample.
@@ -81,10 +91,6 @@ std::optional<Pose2> OdometryBuffer::At(double stamp_s) {
     else
       hi = mid;
   }
-  // A sample within a microsecond of the stamp, the resolution of the scanners' clocks and of
-  // the odometry lines, is at the stamp: its pose, however far its neighbours are (a scan and
-  // the odometry sample sent with it, one stamp written in text, the other counted in us).
-  constexpr double kSameInstantS = 1e-6;
   const OdometrySample& b = samples_[lo];
   if (b.stamp_s - stamp_s <= kSameInstantS || lo == 0) {
     ++stats_.interpolated;

@@ -45,8 +45,9 @@ struct MapState {
   GridIndex segment_index;
   /// Bounds of every segment extent ever indexed (never shrinks): ray casts are clipped to it.
   Eigen::Vector2d segment_lo{1e300, 1e300}, segment_hi{-1e300, -1e300};
-  /// Cells a stored polygon's boundary crosses hold its id; a cell wholly inside one holds the
-  /// interior marker instead, and no later polygon's id (see IndexPolygon).
+  /// Cells a stored polygon's boundary crosses hold its id (one per polygon that crosses them);
+  /// a cell wholly inside one holds the interior marker instead, and no later polygon's id
+  /// (see IndexPolygon).
   GridIndex polygon_index;
   /// The stored polygons by the cell of the pose they were taken from.
   GridIndex polygon_pose_index;

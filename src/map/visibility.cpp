@@ -182,8 +182,9 @@ void IndexPolygon(MapState& map, int id) {
   const double cell = map.params.cell_size_m;
   map.polygon_pose_index.Add(CellOf(Eigen::Vector2d(poly.pose[0], poly.pose[1]), cell), id);
   // A cell wholly inside a stored polygon is free whatever else covers it: it holds the marker
-  // and takes no further ids, so the index grows with the area seen and not with how often it
-  // is seen (scans of 1 km, each stored, held 1.5 million ids apiece).
+  // and takes no further ids. So the interior cells grow with the area seen and not with how
+  // often it is seen (scans of 1 km, each stored, held 1.5 million ids apiece); only the cells
+  // a polygon's boundary crosses take its id.
   ForEachCellOfPolygon(poly.vertices, cell, [&](Cell c, bool interior) {
     const std::vector<int>* ids = map.polygon_index.Find(c);
     if (ids != nullptr && std::find(ids->begin(), ids->end(), kInteriorCell) != ids->end()) return;

@@ -83,9 +83,15 @@ class OdometryBuffer {
   bool Push(double stamp_s, const Pose2& T_odom_robot);
   /// T_odom_robot at `stamp_s`, or nothing when the buffer cannot say (see the params).
   std::optional<Pose2> At(double stamp_s);
-  /// A sample at or after `stamp_s` has arrived: At(stamp_s) needs no extrapolation.
+  /// A sample within this of a stamp is at the stamp [s]: the resolution of the scanners'
+  /// clocks and of the odometry lines (a scan and the sample sent with it, one stamp written in
+  /// text, the other counted in microseconds).
+  static constexpr double kSameInstantS = 1e-6;
+
+  /// A sample at or after `stamp_s` (within kSameInstantS) has arrived: At(stamp_s) needs no
+  /// extrapolation.
   [[nodiscard]] bool Covers(double stamp_s) const {
-    return !samples_.empty() && samples_.back().stamp_s >= stamp_s;
+    return !samples_.empty() && samples_.back().stamp_s >= stamp_s - kSameInstantS;
   }
   [[nodiscard]] bool empty() const { return samples_.empty(); }
   [[nodiscard]] std::size_t size() const { return samples_.size(); }
@@ -113,7 +119,7 @@ std::string FormatOdometryLine(const OdometrySample& sample);
 class OdometryLineReader {
  public:
   struct Stats {
-    long lines = 0;      ///< lines parsed into samples
+    long lines = 0;  ///< lines parsed into samples
     /// Lines that are not `stamp x y theta` (non-finite or out-of-limit values included), or
     /// longer than 4 KiB.
     long bad_lines = 0;

@@ -146,8 +146,8 @@ struct MapParams {
   // Visible and invisible regions (paper section 6).
   /// Free space along invalid / no-return beams [m], in [0, limits::kMaxRangeM]. A no-return
   /// reading may be a dropout on a dark or glass surface, so by default only a small safe radius
-  /// around the scanner is taken as free; set it up to the max range for sensors whose no-returns are trusted.
-  /// Beams below the minimum range give no free space at all.
+  /// around the scanner is taken as free; set it up to the max range for sensors whose no-returns
+  /// are trusted. Beams below the minimum range give no free space at all.
   double no_return_free_m = 0.5;
   /// Douglas-Peucker tolerance of stored visibility polygons [m], >= 0 (keep it below
   /// occupied_distance_m: the simplified boundary may bulge out by this much).
@@ -155,7 +155,7 @@ struct MapParams {
   // A scan's visibility polygon is stored when the scan's position is not yet free, or when it
   // is away from every stored polygon's pose (farther than visibility_min_distance_m or turned
   // more than visibility_min_angle_rad) and at least visibility_min_new_fraction of its sample
-  // points (4 along every second beam) are not yet free.
+  // points (3 along every fourth beam: at 20, 55 and 90 % of its free range) are not yet free.
   /// [m], >= 0.
   double visibility_min_distance_m = 0.5;
   /// [rad], >= 0.
@@ -207,8 +207,8 @@ struct params::Table<MapParams> {
                      "negative evidence: beams passing this far through a segment"),
       params::Number("contradiction_distance_m", &M::contradiction_distance_m, "m", R::Ge(0),
                      "negative evidence: a scan segment this near a segment's midpoint"),
-      params::Number("no_return_free_m", &M::no_return_free_m, "m",
-                     R::Ge(0).Le(limits::kMaxRangeM), "free space along no-return beams"),
+      params::Number("no_return_free_m", &M::no_return_free_m, "m", R::Ge(0).Le(limits::kMaxRangeM),
+                     "free space along no-return beams"),
       params::Number("visibility_tolerance_m", &M::visibility_tolerance_m, "m", R::Ge(0),
                      "Douglas-Peucker tolerance of stored visibility polygons"),
       params::Number("visibility_min_distance_m", &M::visibility_min_distance_m, "m", R::Ge(0),
@@ -221,13 +221,14 @@ struct params::Table<MapParams> {
 
 /// Statistics of one insertion.
 struct InsertStats {
-  int merged = 0;        ///< scan segments that refined a map segment
-  int added = 0;         ///< scan segments added as new map segments
-  int fused = 0;         ///< map segments fused into another (a scan segment matched both)
-  int rejected = 0;      ///< scan segments too uncertain to start a map segment (not merged either)
-  int removed = 0;       ///< map segments removed by negative evidence
-  int skipped = 0;       ///< scan segments with non-finite, degenerate or out-of-reach geometry, or a pose beyond navmap/limits.hpp
-  int points_added = 0;  ///< new cells of the point map
+  int merged = 0;    ///< scan segments that refined a map segment
+  int added = 0;     ///< scan segments added as new map segments
+  int fused = 0;     ///< map segments fused into another (a scan segment matched both)
+  int rejected = 0;  ///< scan segments too uncertain to start a map segment (not merged either)
+  int removed = 0;   ///< map segments removed by negative evidence
+  int skipped = 0;   ///< scan segments with non-finite, degenerate or out-of-reach geometry, or a
+                     ///< pose beyond navmap/limits.hpp
+  int points_added = 0;            ///< new cells of the point map
   bool visibility_stored = false;  ///< the scan's visibility polygon was kept
 };
 
