@@ -9,6 +9,7 @@
 #include <string>
 
 #include "common/cli.hpp"
+#include "common/json.hpp"
 #include "navmap/geometry/angles.hpp"
 #include "navmap/io/log_reader.hpp"
 
@@ -39,7 +40,8 @@ inline const char* SensorFlagsUsage() {
   return "  --max-range-m M   readings at or above are no return (default: the log's, unless the\n"
          "                    data contradicts it, or the no-return code found in the data)\n"
          "  --min-range-m M   readings below are invalid (default: the log's, else 0)\n"
-         "  --range-noise-m S 1-sigma range noise (default: the log's, else estimated from the scans)\n"
+         "  --range-noise-m S 1-sigma range noise (default: the log's, else estimated from the "
+         "scans)\n"
          "  --range-noise-per-m G  its growth per metre of range (default: estimated from the\n"
          "                    scans); IEPF's and LT's thresholds grow by at most 3 G per metre\n"
          "  --sensor-pose X,Y,YAW  mounting of the scanner on the robot [m, m, rad]\n"
@@ -76,7 +78,8 @@ inline const char* BagFlagsUsage() {
          "  --odom-topic T    ROS bags: the nav_msgs/Odometry topic, or /tf (default: the only\n"
          "                    Odometry topic, else /tf)\n"
          "  --odom-frame F    ROS bags: the odometry's frame (default: the Odometry's, else odom)\n"
-         "  --base-frame F    ROS bags: the robot's frame (default: the Odometry's child, else base_link)\n"
+         "  --base-frame F    ROS bags: the robot's frame (default: the Odometry's child, else "
+         "base_link)\n"
          "  --laser-frame F   ROS bags: the scanner's frame (default: the LaserScan's)\n";
 }
 
@@ -125,12 +128,12 @@ inline std::string RangeNoiseText(const navmap::io::SensorReport& s) {
 
 inline void PrintSensorReport(FILE* f, const navmap::io::SensorReport& s) {
   const std::string noise = RangeNoiseText(s);
-  std::fprintf(f, "sensor: max range %s, min range %s, range noise %s, fov %s, pose %.3g,%.3g,%.3g (%s)\n",
-               ValueText(s.max_range_m, "m", s.max_range_source).c_str(),
-               ValueText(s.min_range_m, "m", s.min_range_source).c_str(), noise.c_str(),
-               ValueText(s.fov_rad * kDegPerRad, "deg", s.fov_source).c_str(), s.T_robot_sensor.x(),
-               s.T_robot_sensor.y(), s.T_robot_sensor.theta(),
-               navmap::io::ToString(s.sensor_pose_source));
+  std::fprintf(
+      f, "sensor: max range %s, min range %s, range noise %s, fov %s, pose %.3g,%.3g,%.3g (%s)\n",
+      ValueText(s.max_range_m, "m", s.max_range_source).c_str(),
+      ValueText(s.min_range_m, "m", s.min_range_source).c_str(), noise.c_str(),
+      ValueText(s.fov_rad * kDegPerRad, "deg", s.fov_source).c_str(), s.T_robot_sensor.x(),
+      s.T_robot_sensor.y(), s.T_robot_sensor.theta(), navmap::io::ToString(s.sensor_pose_source));
   if (s.no_return_code_m) {
     std::fprintf(f, "no return: code %.6g m (%s), %ld beams in all\n", *s.no_return_code_m,
                  s.no_return_rule.c_str(), s.no_return_beams);
@@ -144,14 +147,6 @@ inline void PrintSensorReport(FILE* f, const navmap::io::SensorReport& s) {
   for (const std::string& note : s.notes) std::fprintf(f, "  %s\n", note.c_str());
 }
 
-/// A JSON number, or null when not finite.
-inline std::string JsonNumber(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.9g", v);
-  return buf;
-}
-
 /// The sensor report as one JSON object.
 inline std::string SensorReportJson(const navmap::io::SensorReport& s) {
   using navmap::io::ToString;
@@ -159,14 +154,7 @@ inline std::string SensorReportJson(const navmap::io::SensorReport& s) {
     return "{\"value\": " + JsonNumber(v) + ", \"source\": \"" + ToString(source) + "\"}";
   };
   std::string notes;
-  for (const std::string& n : s.notes) {
-    std::string escaped;
-    for (const char c : n) {
-      if (c == '"' || c == '\\') escaped += '\\';
-      escaped += c;
-    }
-    notes += (notes.empty() ? "\"" : ", \"") + escaped + "\"";
-  }
+  for (const std::string& n : s.notes) notes += (notes.empty() ? "" : ", ") + JsonString(n);
   return "{\"max_range_m\": " + value(s.max_range_m, s.max_range_source) +
          ", \"min_range_m\": " + value(s.min_range_m, s.min_range_source) +
          ", \"range_noise_m\": " + value(s.range_noise_m, s.range_noise_source) +
@@ -177,16 +165,16 @@ inline std::string SensorReportJson(const navmap::io::SensorReport& s) {
          ", \"fov_deg\": " + value(s.fov_rad * kDegPerRad, s.fov_source) +
          ", \"sensor_pose\": {\"value\": [" + JsonNumber(s.T_robot_sensor.x()) + ", " +
          JsonNumber(s.T_robot_sensor.y()) + ", " + JsonNumber(s.T_robot_sensor.theta()) +
-         "], \"source\": \"" + ToString(s.sensor_pose_source) + "\"}" +
-         ", \"no_return_code_m\": " + (s.no_return_code_m ? JsonNumber(*s.no_return_code_m) : "null") +
-         ", \"no_return_rule\": \"" + s.no_return_rule + "\"" +
+         "], \"source\": \"" + ToString(s.sensor_pose_source) + "\"}" + ", \"no_return_code_m\": " +
+         (s.no_return_code_m ? JsonNumber(*s.no_return_code_m) : "null") +
+         ", \"no_return_rule\": " + JsonString(s.no_return_rule) +
          ", \"no_return_beams\": " + std::to_string(s.no_return_beams) +
          ", \"timestamps\": {\"status\": \"" + ToString(s.timestamps) +
          "\", \"zero\": " + std::to_string(s.stamps_zero) +
          ", \"repeated\": " + std::to_string(s.stamps_repeated) +
          ", \"going_back\": " + std::to_string(s.stamps_back) +
-         ", \"not_finite\": " + std::to_string(s.stamps_not_finite) + "}" +
-         ", \"notes\": [" + notes + "]}";
+         ", \"not_finite\": " + std::to_string(s.stamps_not_finite) + "}" + ", \"notes\": [" +
+         notes + "]}";
 }
 
 }  // namespace navmap_apps

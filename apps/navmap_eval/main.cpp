@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "common/cli.hpp"
+#include "common/json.hpp"
 #include "common/tool_main.hpp"
 #include "navmap/error.hpp"
 #include "navmap/eval/relations.hpp"
@@ -69,34 +70,17 @@ Options ParseArgs(int argc, char** argv) {
   return o;
 }
 
-std::string JsonString(const std::string& s) {
-  std::string out = "\"";
-  for (const char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(c));
-      out += buf;
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
-}
-
 void WriteJson(const Options& o, std::size_t poses, const navmap::eval::SkippedLines& bad_poses,
                const navmap::eval::SkippedLines& bad_relations,
                const navmap::eval::RelationsResult& r) {
   std::ofstream out(o.json);
   if (!out) throw navmap::Error(o.json + ": cannot open for writing");
   // The library's object, with the inputs in front.
-  out << "{\"trajectory\": " << JsonString(o.trajectory)
-      << ", \"relations\": " << JsonString(o.relations) << ", \"poses\": " << poses
+  out << "{\"trajectory\": " << navmap_apps::JsonString(o.trajectory)
+      << ", \"relations\": " << navmap_apps::JsonString(o.relations) << ", \"poses\": " << poses
       << ", \"bad_lines\": {\"trajectory\": " << bad_poses.count
-      << ", \"relations\": " << bad_relations.count << "}, "
-      << navmap::eval::ToJson(r).substr(1) << "\n";
+      << ", \"relations\": " << bad_relations.count << "}, " << navmap::eval::ToJson(r).substr(1)
+      << "\n";
   out.close();
   if (!out) throw navmap::Error(o.json + ": cannot write");
 }

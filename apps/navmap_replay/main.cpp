@@ -25,10 +25,15 @@ namespace {
 struct Outputs {
   std::unique_ptr<navmap::eval::TumWriter> tum;
   std::ofstream report;
+  std::ofstream summary;  ///< --summary-json, opened first so that a bad path fails at once
   std::vector<navmap::Pose2> trajectory, odometry;
 };
 
 void OpenOutputs(const Options& opt, Outputs& out) {
+  if (!opt.summary_json.empty()) {
+    out.summary.open(opt.summary_json);
+    if (!out.summary) throw navmap::Error("cannot write " + opt.summary_json);
+  }
   if (!opt.trajectory.empty()) out.tum = std::make_unique<navmap::eval::TumWriter>(opt.trajectory);
   if (!opt.report.empty()) {
     out.report.open(opt.report);
@@ -47,11 +52,10 @@ void WriteReportLine(std::ofstream& out, long index, const navmap::Scan& scan,
   char buf[400];
   std::snprintf(buf, sizeof buf,
                 "%ld,%.6f,%s,%s,%d,%d,%d,%d,%d,%.4f,%.4f,%.4f,%zu,%d,%s,%s,%.4f,%.4f\n", index,
-                scan.stamp_s, navmap::ToString(s.prediction),
-                navmap::StatusName(s),
-                s.inserted ? 1 : 0, s.segments, s.match.matches, s.match.inliers, s.match.iterations,
-                s.t_segment_ms, s.t_match_ms, s.t_map_ms, map_segments, s.match.scan_points, search,
-                widened, s.t_search_ms, s.surface_fraction);
+                scan.stamp_s, navmap::ToString(s.prediction), navmap::StatusName(s),
+                s.inserted ? 1 : 0, s.segments, s.match.matches, s.match.inliers,
+                s.match.iterations, s.t_segment_ms, s.t_match_ms, s.t_map_ms, map_segments,
+                s.match.scan_points, search, widened, s.t_search_ms, s.surface_fraction);
   out << buf;
 }
 
@@ -84,13 +88,15 @@ void ProcessScan(const navmap::Scan& scan, navmap::IncrementalMapper& mapper, Ou
   const navmap::StepResult step = mapper.Process(scan);
   const double stamp_s = TrajectoryStamp(scan.stamp_s, stats);
   if (out.tum) out.tum->Write(stamp_s, step.T_map_robot);
-  if (out.report.is_open()) WriteReportLine(out.report, stats.scans, scan, step, mapper.map().segments().size());
+  if (out.report.is_open())
+    WriteReportLine(out.report, stats.scans, scan, step, mapper.map().segments().size());
   out.trajectory.push_back(step.T_map_robot);
   if (scan.T_odom_robot) out.odometry.push_back(*scan.T_odom_robot);
   stats.Add(step);
 }
 
-void WriteMapOutputs(const Options& opt, const navmap::IncrementalMapper& mapper, const Outputs& out) {
+void WriteMapOutputs(const Options& opt, const navmap::IncrementalMapper& mapper,
+                     const Outputs& out) {
   if (!opt.map_json.empty()) navmap::SaveMap(mapper.map(), opt.map_json);
   if (!opt.svg.empty()) {
     navmap::MapSvgOptions svg;
@@ -123,10 +129,18 @@ int Replay(const Options& opt) {
   progress.Finish(index);
   if (out.tum) out.tum->Close();
   WriteMapOutputs(opt, mapper, out);
-  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  PrintSummary(stdout, opt.log, stats, reader->diagnostics(), reader->sensor_report(),
-               mapper.map(), wall_s);
-  for (const std::string* f : {&opt.trajectory, &opt.map_json, &opt.svg, &opt.report}) {
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  PrintSummary(stdout, opt.log, stats, reader->diagnostics(), reader->sensor_report(), mapper.map(),
+               wall_s);
+  if (out.summary.is_open()) {
+    out.summary << SummaryJson(opt.log, stats, reader->diagnostics(), reader->sensor_report(),
+                               mapper.map(), wall_s);
+    out.summary.flush();
+    if (!out.summary) throw navmap::Error("cannot write " + opt.summary_json);
+  }
+  for (const std::string* f :
+       {&opt.trajectory, &opt.map_json, &opt.svg, &opt.report, &opt.summary_json}) {
     if (!f->empty()) std::printf("wrote %s\n", f->c_str());
   }
   return navmap_apps::kExitOk;

@@ -24,13 +24,15 @@ struct Options : navmap_apps::CommonFlags {
   navmap::io::SensorOverrides sensor;
   navmap::io::BagOptions bag;  ///< ROS bags: topics and frames
   std::string report;
+  std::string summary_json;  ///< the summary as JSON, written at the end
 };
 
 inline void Usage(FILE* f) {
   std::fprintf(f,
       "usage: navmap_replay LOG [--matcher segment-segment|segment-point|point-point]\n"
       "                     [--algorithm sef|lt|iepf] [--trajectory out.tum] [--map map.json]\n"
-      "                     [--svg map.svg] [--report report.csv] [--config file]\n"
+      "                     [--svg map.svg] [--report report.csv] [--summary-json s.json]\n"
+      "                     [--config file]\n"
       "                     [--no-odometry] [--strict] [--progress|--no-progress] [--print-config]\n"
       "                     [--max-range-m M] [--min-range-m M] [--range-noise-m S]\n"
       "                     [--range-noise-per-m G] [--sensor-pose X,Y,YAW] [--fov-deg F]\n"
@@ -45,6 +47,8 @@ inline void Usage(FILE* f) {
       "  --map           the map as JSON (format in docs/map_format.md)\n"
       "  --svg           picture: map, seen-free area, trajectory and odometry\n"
       "  --report        CSV with per-scan timings, status, inliers and map size\n"
+      "  --summary-json  the summary as JSON: sensor model and sources, stamps, matches, skips,\n"
+      "                  times, map size\n"
       "  --config        key = value file overriding parameters (see --print-config)\n"
       "  --no-odometry   ignore the log's odometry (constant-velocity prediction)\n"
       "  --strict        stop at the first corrupt record (exit 4)\n");
@@ -63,6 +67,8 @@ inline Options ParseArgs(int argc, char** argv) {
       o.params.segmenter.algorithm = args.Algorithm();
     } else if (a == "--report") {
       o.report = args.Value();
+    } else if (a == "--summary-json") {
+      o.summary_json = args.Value();
     } else if (a == "--no-odometry") {
       o.params.use_odometry = false;
     } else if (args.Common(o, kCommonFlags)) {

@@ -17,20 +17,20 @@ namespace navmap_replay {
 
 struct ReplayStats {
   long scans = 0;
-  long stamps_repaired = 0;   ///< trajectory stamps set 1 us after the one before
-  std::optional<double> last_stamp_s;  ///< the last trajectory stamp
-  long empty_scans = 0;       ///< no valid beam: dead reckoning
-  long without_odometry = 0;  ///< scans without odometry (constant velocity)
+  long stamps_repaired = 0;                 ///< trajectory stamps set 1 us after the one before
+  std::optional<double> last_stamp_s;       ///< the last trajectory stamp
+  long empty_scans = 0;                     ///< no valid beam: dead reckoning
+  long without_odometry = 0;                ///< scans without odometry (constant velocity)
   std::map<std::string, long> statuses;     ///< match status per scan
   std::map<std::string, long> predictions;  ///< where the prediction came from
   long inserted = 0;
-  std::vector<double> total_ms;  ///< segmentation + correlation + map update, per scan
-  std::vector<double> search_ms; ///< correlative searches, per scan that searched
-  long searched = 0;             ///< scans whose prediction was uncertain (searched)
-  long search_kept = 0;          ///< scans whose kept match the search seeded
-  long search_exhausted = 0;     ///< searches stopped at their work bound
-  long widened = 0;              ///< scans searched over the largest heading window too
-  long widened_kept = 0;         ///< of them, scans whose kept match that search seeded
+  std::vector<double> total_ms;   ///< segmentation + correlation + map update, per scan
+  std::vector<double> search_ms;  ///< correlative searches, per scan that searched
+  long searched = 0;              ///< scans whose prediction was uncertain (searched)
+  long search_kept = 0;           ///< scans whose kept match the search seeded
+  long search_exhausted = 0;      ///< searches stopped at their work bound
+  long widened = 0;               ///< scans searched over the largest heading window too
+  long widened_kept = 0;          ///< of them, scans whose kept match that search seeded
 
   void Add(const navmap::StepResult& s) {
     ++scans;
@@ -66,11 +66,14 @@ inline void PrintSearch(FILE* f, const ReplayStats& s) {
   std::fprintf(f, "correlative search (uncertain predictions): %ld of %ld scans (%.1f %%)",
                s.searched, s.scans, share);
   if (s.searched > 0) std::fprintf(f, ", its match kept on %ld", s.search_kept);
-  if (s.search_exhausted > 0) std::fprintf(f, "; %ld stopped at the work bound", s.search_exhausted);
+  if (s.search_exhausted > 0)
+    std::fprintf(f, "; %ld stopped at the work bound", s.search_exhausted);
   std::fprintf(f, "\n");
   if (s.widened > 0) {
-    std::fprintf(f, "  widened to the largest heading window (every match unusable or weak): "
-                 "%ld scans, its match kept on %ld\n", s.widened, s.widened_kept);
+    std::fprintf(f,
+                 "  widened to the largest heading window (every match unusable or weak): "
+                 "%ld scans, its match kept on %ld\n",
+                 s.widened, s.widened_kept);
   }
   if (!s.search_ms.empty()) {
     std::fprintf(f, "  search time per scan searched: median %.3f ms, p95 %.3f ms, max %.3f ms\n",
@@ -96,7 +99,8 @@ inline void PrintSummary(FILE* f, const std::string& log, const ReplayStats& s,
     std::fprintf(f, "without odometry: %ld scans (predicted with constant velocity)\n",
                  s.without_odometry);
   }
-  if (s.empty_scans > 0) std::fprintf(f, "empty scans (no valid beam): %ld, dead reckoning\n", s.empty_scans);
+  if (s.empty_scans > 0)
+    std::fprintf(f, "empty scans (no valid beam): %ld, dead reckoning\n", s.empty_scans);
   if (s.stamps_repaired > 0) {
     std::fprintf(f,
                  "trajectory stamps: %ld of %ld scans had a stamp not after the one before (or not "
@@ -112,12 +116,61 @@ inline void PrintSummary(FILE* f, const std::string& log, const ReplayStats& s,
   for (const auto& [name, count] : r.ignored) {
     std::fprintf(f, "ignored: %ld %s record(s) (not laser or odometry)\n", count, name.c_str());
   }
-  std::fprintf(f, "time per scan (segmentation + correlation + map update): median %.3f ms, "
+  std::fprintf(f,
+               "time per scan (segmentation + correlation + map update): median %.3f ms, "
                "p95 %.3f ms, p99 %.3f ms, max %.3f ms; wall time %.2f s\n",
-               s.Percentile(0.5), s.Percentile(0.95), s.Percentile(0.99), s.Percentile(1.0), wall_s);
+               s.Percentile(0.5), s.Percentile(0.95), s.Percentile(0.99), s.Percentile(1.0),
+               wall_s);
   std::fprintf(f, "map: %zu segments, %zu points, %zu polygons, %.1f KiB\n", map.segments().size(),
                map.num_points(), map.Polygons().size(),
                static_cast<double>(map.MemoryBytes()) / 1024.0);
+}
+
+/// The summary as one JSON object (--summary-json): the same facts as PrintSummary, for scripts.
+inline std::string SummaryJson(const std::string& log, const ReplayStats& s,
+                               const navmap::io::ReadDiagnostics& r,
+                               const navmap::io::SensorReport& sensor, const navmap::NavMap& map,
+                               double wall_s) {
+  using navmap_apps::JsonNumber;
+  using navmap_apps::JsonString;
+  const auto counts = [](const std::map<std::string, long>& m) {
+    std::string out;
+    for (const auto& [k, n] : m)
+      out += (out.empty() ? "" : ", ") + JsonString(k) + ": " + std::to_string(n);
+    return "{" + out + "}";
+  };
+  const auto strings = [](const std::vector<std::string>& v) {
+    std::string out;
+    for (const std::string& t : v) out += (out.empty() ? "" : ", ") + JsonString(t);
+    return "[" + out + "]";
+  };
+  const auto n = [](long v) { return std::to_string(v); };
+  return "{\"log\": " + JsonString(log) + ", \"records\": " + n(r.records) +
+         ", \"scans_read\": " + n(r.scans) + ", \"odometry_records\": " + n(r.odometry) +
+         ", \"log_notes\": " + strings(r.notes) +
+         ", \"sensor\": " + navmap_apps::SensorReportJson(sensor) + ", \"scans\": " + n(s.scans) +
+         ", \"inserted\": " + n(s.inserted) + ", \"match\": " + counts(s.statuses) +
+         ", \"prediction\": " + counts(s.predictions) +
+         ", \"search\": {\"searched\": " + n(s.searched) + ", \"kept\": " + n(s.search_kept) +
+         ", \"stopped_at_work_bound\": " + n(s.search_exhausted) +
+         ", \"widened\": " + n(s.widened) + ", \"widened_kept\": " + n(s.widened_kept) +
+         ", \"median_ms\": " +
+         (s.search_ms.empty() ? "null" : JsonNumber(ReplayStats::Percentile(s.search_ms, 0.5))) +
+         "}, \"without_odometry\": " + n(s.without_odometry) +
+         ", \"empty_scans\": " + n(s.empty_scans) +
+         ", \"stamps_repaired\": " + n(s.stamps_repaired) +
+         ", \"skipped\": {\"corrupt\": " + n(r.corrupt) +
+         ", \"truncated\": " + (r.truncated ? "true" : "false") +
+         ", \"messages\": " + strings(r.messages) + "}, \"ignored\": " + counts(r.ignored) +
+         ", \"time_per_scan_ms\": {\"median\": " + JsonNumber(s.Percentile(0.5)) +
+         ", \"p95\": " + JsonNumber(s.Percentile(0.95)) +
+         ", \"p99\": " + JsonNumber(s.Percentile(0.99)) +
+         ", \"max\": " + JsonNumber(s.Percentile(1.0)) + "}, \"wall_s\": " + JsonNumber(wall_s) +
+         ", \"map\": {\"segments\": " + std::to_string(map.segments().size()) +
+         ", \"points\": " + std::to_string(map.num_points()) +
+         ", \"polygons\": " + std::to_string(map.Polygons().size()) +
+         ", \"visibility_polygons\": " + std::to_string(map.num_visibility_polygons()) +
+         ", \"bytes\": " + std::to_string(map.MemoryBytes()) + "}}\n";
 }
 
 }  // namespace navmap_replay

@@ -3,9 +3,10 @@
 include(${CMAKE_CURRENT_LIST_DIR}/cli_helpers.cmake)
 
 # 1. The shipped log: every output, one trajectory line per scan.
-file(REMOVE ${OUT}/replay.tum ${OUT}/replay.json ${OUT}/replay.svg ${OUT}/replay.csv)
+file(REMOVE ${OUT}/replay.tum ${OUT}/replay.json ${OUT}/replay.svg ${OUT}/replay.csv
+     ${OUT}/replay_summary.json)
 run(0 ${LOG} --trajectory ${OUT}/replay.tum --map ${OUT}/replay.json --svg ${OUT}/replay.svg
-    --report ${OUT}/replay.csv --no-progress)
+    --report ${OUT}/replay.csv --summary-json ${OUT}/replay_summary.json --no-progress)
 expect_in("${OUT_TEXT}" "scans: 225 processed")
 expect_in("${OUT_TEXT}" "time per scan \\(segmentation \\+ correlation \\+ map update\\): median")
 expect_in("${OUT_TEXT}" "map: [0-9]+ segments")
@@ -19,6 +20,24 @@ file(READ ${OUT}/replay.json json)
 expect_in("${json}" "\"format\"")
 file(READ ${OUT}/replay.svg svg)
 expect_in("${svg}" "<line ")
+# The summary as JSON (parsed by CMake's JSON reader): the same facts as the text.
+file(READ ${OUT}/replay_summary.json summary)
+foreach(check "scans;225" "scans_read;225" "sensor;range_noise_m;source;log" "sensor;timestamps;status;increasing"
+        "sensor;no_return_rule;SICK reserved band" "skipped;corrupt;0" "skipped;truncated;OFF")
+  list(POP_BACK check expected)
+  string(JSON got ERROR_VARIABLE why GET "${summary}" ${check})
+  if(NOT why STREQUAL "NOTFOUND" OR NOT got STREQUAL expected)
+    message(FATAL_ERROR "summary JSON ${check}: '${got}' (${why}), expected '${expected}'")
+  endif()
+endforeach()
+string(JSON noise GET "${summary}" sensor range_noise_m value)
+if(NOT (noise GREATER 0.0099 AND noise LESS 0.0101))
+  message(FATAL_ERROR "summary JSON range noise ${noise}, expected the log's 0.01 m")
+endif()
+string(JSON inserted GET "${summary}" inserted)
+string(JSON segments GET "${summary}" map segments)
+expect_in("${OUT_TEXT}" "scans: 225 processed, ${inserted} inserted")
+expect_in("${OUT_TEXT}" "map: ${segments} segments")
 
 # 2. Every matcher and --no-odometry run.
 foreach(m segment-segment point-point)
