@@ -214,8 +214,8 @@ TEST(LiveHostile, ScansOfOneKilometreKeepMemoryBoundedAndSigintPrompt) {
   constexpr double kSigintToExitBoundMs = 2000.0;
 #endif
   EXPECT_LT(r.sigint_to_exit_ms, kSigintToExitBoundMs) << r.out;
-  // 165 MiB in Release. Before the polygon index kept one marker per cell seen free, each stored
-  // 1 km scan added its id to every cell it covered: 345 MiB with --range-noise-m 0.05, 535 MiB
+  // 164 MiB in Release. Before the polygon index kept one marker per cell seen free, each stored
+  // 1 km scan added its id to every cell it covered: 337 MiB with --range-noise-m 0.05, 535 MiB
   // with the noise inferred from these scans (0.55 m), as more of them were stored.
   // AddressSanitizer adds its shadow memory and keeps up to 256 MiB of freed blocks in quarantine
   // (the correlative search frees a raster per scan), so its bound is wider.
