@@ -5,6 +5,8 @@
 // (a few bytes per write), a connection reset in the middle of a telegram, faulty telegrams, a
 // scanner that never answers, --strict. Every run is bounded by `timeout`.
 
+#include "support/live_tools.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -16,7 +18,6 @@
 #include "navmap/eval/trajectory.hpp"
 #include "navmap/io/log_reader.hpp"
 #include "navmap/scan/range_noise.hpp"
-#include "support/live_tools.hpp"
 #include "support/scans.hpp"
 
 #if defined(NAVMAP_LIVE_BIN)  // the tools are built (NAVMAP_BUILD_APPS)
@@ -45,7 +46,6 @@ void WriteBoxLog(const std::string& path, Range&& range, Stamp&& stamp) {
   }
 }
 
-
 TEST(LiveTools, ColaAEqualsReplay) { ExpectSameAsReplay("--fast", "", "live_cola_a"); }
 
 TEST(LiveTools, ColaBEqualsReplay) {
@@ -67,7 +67,8 @@ TEST(LiveTools, ColaBWithOdometryEqualsReplayWithOdometry) {
 // (before, it tracked the first scan and dropped the others as out of order).
 TEST(LiveTools, TheEmulatorsClockRunsWhereTheLogsStampsDoNot) {
   const std::string log = Dir() + "zero_stamps.clf";
-  WriteBoxLog(log, [](int, double r) { return r; }, [](int) { return 0.0; });
+  WriteBoxLog(
+      log, [](int, double r) { return r; }, [](int) { return 0.0; });
   Emulator emu("--fast --odometry-port 0", 120, log);
   ASSERT_FALSE(emu.port.empty());
   const int code = RunLive(emu, "", "live_zero_stamps");
@@ -95,7 +96,9 @@ TEST(LiveTools, TheRangeNoiseComesFromTheScansUnlessGiven) {
   ASSERT_NE(flag, std::string::npos) << emu.sensor_flags;
   emu.sensor_flags.erase(flag, emu.sensor_flags.find(' ', flag + 16) + 1 - flag);
   const std::string tum = Dir() + "live_noise.tum";
-  const int code = RunLive(emu, "--trajectory " + tum, "live_noise");
+  const std::string summary = Dir() + "live_noise_summary.json";
+  std::remove(summary.c_str());
+  const int code = RunLive(emu, "--trajectory " + tum + " --summary-json " + summary, "live_noise");
   const std::string out = ReadFile(Dir() + "live_noise.out");
   ASSERT_EQ(code, 0) << out;
   const std::string said = "sensor: range noise ";
@@ -112,6 +115,19 @@ TEST(LiveTools, TheRangeNoiseComesFromTheScansUnlessGiven) {
   const navmap::eval::Trajectory live = navmap::eval::ReadTum(tum);
   ASSERT_EQ(live.size(), ReplayWithOdometry().size()) << out;
   EXPECT_LT(MaxDistance(live, ReplayWithOdometry()), 0.03) << out;
+  // --summary-json says the same: the noise with its source, the scans and their odometry.
+  const std::string json = ReadFile(summary);
+  const std::string noise_key = "\"range_noise_m\": {\"value\": ";
+  const std::size_t noise_at = json.find(noise_key);
+  ASSERT_NE(noise_at, std::string::npos) << json;
+  EXPECT_NEAR(std::strtod(json.c_str() + noise_at + noise_key.size(), nullptr), sigma, 1e-5 * sigma)
+      << json << out;
+  for (const char* fact :
+       {"\"scans_tracked\": 225,", "\"range_noise_scans\": 224,", "\"scans_paired\": 225,",
+        "\"source\": \"inferred\"}, \"range_noise_scans\"", "\"bad_checksums\": 0,"}) {
+    EXPECT_NE(json.find(fact), std::string::npos) << fact << "\n" << json;
+  }
+  EXPECT_EQ(json.back(), '\n') << json;
 
   Emulator given("--fast --odometry-port 0");
   ASSERT_FALSE(given.port.empty());
@@ -156,8 +172,7 @@ TEST(LiveTools, TimErrorReadingsAreNoPoints) {
   const int code = RunLive(emu, "--trajectory " + tum, "live_tim");
   const std::string out = ReadFile(Dir() + "live_tim.out");
   ASSERT_EQ(code, 0) << out;
-  EXPECT_NE(out.find("device: TiM781S, TiM7xx: working range 0.05-25 m"), std::string::npos)
-      << out;
+  EXPECT_NE(out.find("device: TiM781S, TiM7xx: working range 0.05-25 m"), std::string::npos) << out;
   // Every beam without echo of the log (9312) came as 2 mm.
   EXPECT_NE(out.find("beams: 0 no echo (0), 9312 below the minimum range 0.05 m"),
             std::string::npos)
@@ -167,7 +182,6 @@ TEST(LiveTools, TimErrorReadingsAreNoPoints) {
   ASSERT_EQ(live.size(), replay.size()) << out;
   EXPECT_LT(MaxDistance(live, replay), 0.02) << out;
 }
-
 
 // A scanner that sends garbage now and then (ranges that continue no neighbour): those scans
 // are tracked by the prediction, never mapped, and the summary counts them.
@@ -365,8 +379,8 @@ TEST(LiveTools, SigintWritesTheOutputs) {
                           " --sick tcp://127.0.0.1:" +
                           emu.port + " " + emu.sensor_flags + " --no-status --trajectory " + tum +
                           " --map " + map + SanitizerArgs() + " > " + Dir() +
-                          "live_sigint.out 2>&1 & echo $! > " +
-                          pid_file + "; wait $!; echo $? > " + code_file + ") &";
+                          "live_sigint.out 2>&1 & echo $! > " + pid_file + "; wait $!; echo $? > " +
+                          code_file + ") &";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   const std::string pid_text = WaitForFile(pid_file, 10);
   ASSERT_FALSE(pid_text.empty());

@@ -18,12 +18,14 @@
 #include <cmath>
 #include <cstdio>
 #include <deque>
+#include <fstream>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "common/clock.hpp"
+#include "common/json.hpp"
 #include "common/tool_main.hpp"
 #include "navmap/eval/trajectory.hpp"
 #include "navmap/geometry/angles.hpp"
@@ -71,6 +73,10 @@ class Session {
         reuse_(opt.tracker.mapper.segmenter.algorithm == opt.stream_algorithm),
         start_(Clock::now()) {
     if (!opt.trajectory.empty()) tum_ = std::make_unique<navmap::eval::TumWriter>(opt.trajectory);
+    if (!opt.summary_json.empty()) {
+      summary_json_.open(opt.summary_json);
+      if (!summary_json_) throw navmap::Error("cannot write " + opt.summary_json);
+    }
     live::StreamClientParams sp;
     sp.endpoint = opt.scanner;
     sp.idle_timeout_s = opt.idle_timeout_s;
@@ -131,6 +137,11 @@ class Session {
     if (opt_.status != 0) std::fputc('\n', stderr);
     WriteOutputs();
     PrintSummary();
+    if (summary_json_.is_open()) {
+      summary_json_ << SummaryJson();
+      summary_json_.flush();
+      if (!summary_json_) throw navmap::Error("cannot write " + opt_.summary_json);
+    }
     if (!strict_error_.empty()) {
       std::fprintf(stderr, "navmap_live: error: --strict: %s\n", strict_error_.c_str());
       return navmap_apps::kExitStrict;
@@ -425,9 +436,65 @@ class Session {
     PrintOdometryAndClock();
     std::printf("  prediction: %s\n", tracker_.prediction_source());
     PrintSkipped();
-    for (const std::string* f : {&opt_.trajectory, &opt_.map_json, &opt_.svg}) {
+    for (const std::string* f : {&opt_.trajectory, &opt_.map_json, &opt_.svg, &opt_.summary_json}) {
       if (!f->empty()) std::printf("wrote %s\n", f->c_str());
     }
+  }
+
+  // The summary as one JSON object (--summary-json): the same facts as PrintSummary.
+  std::string SummaryJson() const {
+    using navmap_apps::JsonNumber;
+    using navmap_apps::JsonString;
+    const live::StreamDiagnostics& d = parser_->diagnostics();
+    const live::LiveTrackerStats& t = tracker_.stats();
+    const live::StreamClientStats& c = scanner_->stats();
+    const navmap::io::SensorReport& n = noise_report_;
+    const auto num = [](long v) { return std::to_string(v); };
+    const auto value = [](double v, navmap::io::ValueSource source) {
+      return "{\"value\": " + JsonNumber(v) + ", \"source\": \"" + navmap::io::ToString(source) +
+             "\"}";
+    };
+    std::string odometry = "null";
+    if (opt_.odometry) {
+      const auto& r = odometry_reader_.stats();
+      odometry = "{\"endpoint\": " + JsonString(opt_.odometry->ToString()) +
+                 ", \"samples\": " + num(tracker_.odometry().stats().pushed) +
+                 ", \"scans_paired\": " + num(t.with_odometry) +
+                 ", \"scans_without\": " + num(t.odometry_missed) +
+                 ", \"bad_lines\": " + num(r.bad_lines) +
+                 ", \"out_of_order\": " + num(tracker_.odometry().stats().out_of_order) + "}";
+    }
+    std::string clock = "null";
+    if (clock_.samples() > 0) {
+      clock = "{\"offset_s\": " + JsonNumber(clock_.offset_s() + UnixSeconds() - SteadySeconds()) +
+              ", \"scanner_restarts\": " + num(clock_.resets()) + "}";
+    }
+    return "{\"scans_tracked\": " + num(t.scans) +
+           ", \"map_segments\": " + std::to_string(tracker_.mapper().map().segments().size()) +
+           ", \"streamed_segments\": " + num(stream_segments_total_) +
+           ", \"scanner\": {\"endpoint\": " + JsonString(opt_.scanner.ToString()) +
+           ", \"bytes\": " + num(d.bytes) + ", \"telegrams\": " + num(d.telegrams) +
+           ", \"other_telegrams\": " + num(d.other_telegrams) +
+           ", \"connects\": " + num(c.connects) + ", \"reconnects\": " + num(Reconnects()) +
+           ", \"lost\": " + num(c.lost) + ", \"silent\": " + num(c.idle_timeouts) +
+           "}, \"range_noise_m\": " + value(n.range_noise_m, n.range_noise_source) +
+           ", \"range_noise_scans\": " + num(static_cast<long>(n.range_noise_scans)) +
+           ", \"range_noise_per_m\": " +
+           value(n.range_noise_per_m >= 0.0 ? n.range_noise_per_m : std::nan(""),
+                 n.range_noise_per_m_source) +
+           ", \"odometry\": " + odometry + ", \"clock\": " + clock +
+           ", \"prediction\": " + JsonString(tracker_.prediction_source()) +
+           ", \"skipped\": {\"garbage_bytes\": " + num(d.garbage_bytes) +
+           ", \"bad_checksums\": " + num(d.checksum_errors) +
+           ", \"truncated\": " + num(d.truncated) + ", \"malformed\": " + num(d.malformed) +
+           ", \"oversized\": " + num(d.oversized) + ", \"scans_aborted\": " + num(aborted_) +
+           ", \"scans_out_of_order\": " + num(t.out_of_order_scans) +
+           ", \"scans_on_no_surface\": " + num(no_surface_) +
+           ", \"scans_not_tracked_at_interrupt\": " + num(dropped_at_interrupt_) +
+           ", \"beams_beyond_1km\": " + num(d.out_of_range_beams) +
+           ", \"last_bad_telegram\": " + JsonString(d.last_error) +
+           ", \"last_connection_error\": " + JsonString(c.last_error) +
+           "}, \"strict_error\": " + JsonString(strict_error_) + "}\n";
   }
 
   // The scans and the map, the scanner's bytes and connections, its status and device.
@@ -491,9 +558,10 @@ class Session {
         d.garbage_bytes, d.checksum_errors, d.truncated, d.malformed, d.oversized, aborted_,
         t.out_of_order_scans);
     if (no_surface_ > 0) {
-      std::printf("  %ld scan(s) on no surface (their ranges continue no neighbour: garbage), "
-                  "tracked by the prediction, not mapped\n",
-                  no_surface_);
+      std::printf(
+          "  %ld scan(s) on no surface (their ranges continue no neighbour: garbage), "
+          "tracked by the prediction, not mapped\n",
+          no_surface_);
     }
     if (dropped_at_interrupt_ > 0) {
       std::printf("  %ld completed scan(s) not tracked: read just before the interrupt\n",
@@ -519,17 +587,17 @@ class Session {
   // The device, the beams its limits made no points, and the layers.
   void PrintDevice(const live::ColaParser& cola) const {
     const navmap::live::SickDevice* dev = cola.device();
-    const std::string name = !opt_.device.empty() ? opt_.device + " (--device)"
-                             : cola.device_name().empty()
-                                 ? std::string("not named (no DeviceIdent answer; --device names it)")
-                                 : cola.device_name();
+    const std::string name =
+        !opt_.device.empty() ? opt_.device + " (--device)"
+        : cola.device_name().empty()
+            ? std::string("not named (no DeviceIdent answer; --device names it)")
+            : cola.device_name();
     if (dev == nullptr) {
       std::printf("  device: %s, not in the device table: no device limits\n", name.c_str());
     } else {
-      std::printf("  device: %s, %s%s%s: working range %g-%g m%s (%s)\n", name.c_str(),
-                  dev->family, *dev->model != '\0' ? " " : "", dev->model, dev->min_range_m,
-                  dev->max_range_m, opt_.device_limits ? "" : ", not applied (--no-device-limits)",
-                  dev->source);
+      std::printf("  device: %s, %s%s%s: working range %g-%g m%s (%s)\n", name.c_str(), dev->family,
+                  *dev->model != '\0' ? " " : "", dev->model, dev->min_range_m, dev->max_range_m,
+                  opt_.device_limits ? "" : ", not applied (--no-device-limits)", dev->source);
     }
     const live::StreamDiagnostics& d = cola.diagnostics();
     const navmap::SensorModel& m = cola.sensor();
@@ -543,7 +611,8 @@ class Session {
       return;
     }
     std::string seen;
-    for (const double a : layers) seen += (seen.empty() ? "" : ", ") + navmap::params::FormatNumber(a);
+    for (const double a : layers)
+      seen += (seen.empty() ? "" : ", ") + navmap::params::FormatNumber(a);
     if (opt_.layers.mode == live::LayerSelection::Mode::kAll) {
       std::printf("  layers: %zu seen (%s deg), all tracked as one plane (--layers all)\n",
                   layers.size(), seen.c_str());
@@ -567,12 +636,13 @@ class Session {
   live::ClockSync clock_;  // --stamps synced
   navmap::SefSegmenter sef_;
   navmap::LtSegmenter lt_;
-  navmap::RangeNoiseEstimator noise_;  // the range noise from the scans so far
+  navmap::RangeNoiseEstimator noise_;      // the range noise from the scans so far
   navmap::io::SensorReport noise_report_;  // its range_noise fields: the model of the last scan
-  bool noise_applied_ = false;  // the scan under way has its range noise (Begin)
-  const bool reuse_;  // the mapper takes the streamed segments
+  bool noise_applied_ = false;             // the scan under way has its range noise (Begin)
+  const bool reuse_;                       // the mapper takes the streamed segments
   std::vector<navmap::Segment> streamed_;
   std::unique_ptr<navmap::eval::TumWriter> tum_;
+  std::ofstream summary_json_;  // --summary-json, opened first so that a bad path fails at once
   std::vector<navmap::Pose2> trajectory_;
   std::vector<navmap::Pose2> odometry_path_;  // the odometry paired with the tracked scans
   long aborted_ = 0, stream_segments_total_ = 0;

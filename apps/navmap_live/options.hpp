@@ -52,7 +52,8 @@ struct Options : navmap_apps::CommonFlags {
   bool exit_on_eof = false;
   double max_backoff_s = 5.0;
   double idle_timeout_s = 3.0;
-  int status = -1;  // -1: when stderr is a terminal
+  int status = -1;           // -1: when stderr is a terminal
+  std::string summary_json;  // the summary as JSON, written at exit
 };
 
 inline void Usage(FILE* f) {
@@ -66,6 +67,7 @@ inline void Usage(FILE* f) {
       "                   [--matcher segment-segment|segment-point|point-point]\n"
       "                   [--algorithm sef|lt|iepf] [--stream-segmenter sef|lt] [--config FILE]\n"
       "                   [--map out.json] [--svg out.svg] [--trajectory out.tum]\n"
+      "                   [--summary-json summary.json]\n"
       "                   [--max-range-m M] [--min-range-m M] [--range-noise-m S]\n"
       "                   [--range-noise-per-m G] [--sensor-pose X,Y,YAW] [--max-backoff-s S]\n"
       "                   [--idle-timeout-s S]\n"
@@ -102,7 +104,8 @@ inline void Usage(FILE* f) {
       "  --algorithm        the mapper's segmenter of each completed scan (default iepf)\n"
       "  --stream-segmenter the successive segmenter fed beam by beam (default lt)\n"
       "  --config           key = value file of mapper parameters (see --print-config)\n"
-      "  --range-noise-m    1-sigma range noise (default: estimated from the scans as they arrive;\n"
+      "  --range-noise-m    1-sigma range noise (default: estimated from the scans as they "
+      "arrive;\n"
       "                     until the first estimate, 0.01)\n"
       "  --range-noise-per-m  its growth per metre of range (default: estimated from the scans);\n"
       "                     IEPF's and LT's thresholds grow by at most 3 G per metre\n"
@@ -110,6 +113,8 @@ inline void Usage(FILE* f) {
       "  --idle-timeout-s   no byte for this long is a lost connection (default 3, at most\n"
       "                     86400; 0: never)\n"
       "  --exit-on-eof      when the scanner closes the connection, write outputs and exit 0\n"
+      "  --summary-json     the summary as JSON at exit (scans, scanner, range noise and its\n"
+      "                     source, odometry, clock, what was skipped)\n"
       "  --strict           the first bad telegram or odometry line ends the run (exit 4)\n");
 }
 
@@ -289,6 +294,8 @@ inline bool TakeRunFlag(navmap_apps::ArgParser& args, Options& o) {
       args.Fail("--idle-timeout-s: must be in [0, 86400] s (0: never)");
   } else if (a == "--exit-on-eof") {
     o.exit_on_eof = true;
+  } else if (a == "--summary-json") {
+    o.summary_json = args.Value();
   } else if (a == "--status" || a == "--no-status") {
     o.status = a == "--status" ? 1 : 0;
   } else {
@@ -310,8 +317,9 @@ inline void CheckFlagCombinations(const navmap_apps::ArgParser& args, Options& o
   if (!serial && seen.scanner_baud) args.Fail("--scanner-baud: for --serial scanners");
   if (!serial && seen.serial_only) args.Fail("--measuring-range-m: for --serial scanners");
   if (serial && seen.tcp_only) {
-    args.Fail("--device, --no-device-limits, --layer and --layers: for --sick scanners (an "
-              "LMS2xx has one layer and is named by --measuring-range-m)");
+    args.Fail(
+        "--device, --no-device-limits, --layer and --layers: for --sick scanners (an "
+        "LMS2xx has one layer and is named by --measuring-range-m)");
   }
   // A switch asks the scanner for the port's speed: both must be speeds an LMS2xx knows.
   if (serial && o.scanner_baud != o.scanner.baud) {
