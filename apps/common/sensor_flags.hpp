@@ -147,22 +147,31 @@ inline void PrintSensorReport(FILE* f, const navmap::io::SensorReport& s) {
   for (const std::string& note : s.notes) std::fprintf(f, "  %s\n", note.c_str());
 }
 
+/// {"value": v, "source": "log"} and the like: a value of the sensor model and where it came from.
+inline std::string SourcedJson(double v, navmap::io::ValueSource source) {
+  return "{\"value\": " + JsonNumber(v) + ", \"source\": \"" + navmap::io::ToString(source) + "\"}";
+}
+
+/// The range noise of the sensor report as JSON members ("range_noise_m": ...,
+/// "range_noise_scans": ..., "range_noise_per_m": ..., its value null while not known), the
+/// counterpart of RangeNoiseText.
+inline std::string RangeNoiseJsonMembers(const navmap::io::SensorReport& s) {
+  return "\"range_noise_m\": " + SourcedJson(s.range_noise_m, s.range_noise_source) +
+         ", \"range_noise_scans\": " + std::to_string(s.range_noise_scans) +
+         ", \"range_noise_per_m\": " +
+         SourcedJson(s.range_noise_per_m >= 0.0 ? s.range_noise_per_m : std::nan(""),
+                     s.range_noise_per_m_source);
+}
+
 /// The sensor report as one JSON object.
 inline std::string SensorReportJson(const navmap::io::SensorReport& s) {
   using navmap::io::ToString;
-  const auto value = [](double v, navmap::io::ValueSource source) {
-    return "{\"value\": " + JsonNumber(v) + ", \"source\": \"" + ToString(source) + "\"}";
-  };
   std::string notes;
   for (const std::string& n : s.notes) notes += (notes.empty() ? "" : ", ") + JsonString(n);
-  return "{\"max_range_m\": " + value(s.max_range_m, s.max_range_source) +
-         ", \"min_range_m\": " + value(s.min_range_m, s.min_range_source) +
-         ", \"range_noise_m\": " + value(s.range_noise_m, s.range_noise_source) +
-         ", \"range_noise_scans\": " + std::to_string(s.range_noise_scans) +
-         ", \"range_noise_per_m\": " +
-         value(s.range_noise_per_m >= 0.0 ? s.range_noise_per_m : std::nan(""),
-               s.range_noise_per_m_source) +
-         ", \"fov_deg\": " + value(s.fov_rad * kDegPerRad, s.fov_source) +
+  return "{\"max_range_m\": " + SourcedJson(s.max_range_m, s.max_range_source) +
+         ", \"min_range_m\": " + SourcedJson(s.min_range_m, s.min_range_source) + ", " +
+         RangeNoiseJsonMembers(s) +
+         ", \"fov_deg\": " + SourcedJson(s.fov_rad * kDegPerRad, s.fov_source) +
          ", \"sensor_pose\": {\"value\": [" + JsonNumber(s.T_robot_sensor.x()) + ", " +
          JsonNumber(s.T_robot_sensor.y()) + ", " + JsonNumber(s.T_robot_sensor.theta()) +
          "], \"source\": \"" + ToString(s.sensor_pose_source) + "\"}" + ", \"no_return_code_m\": " +

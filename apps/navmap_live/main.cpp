@@ -448,12 +448,7 @@ class Session {
     const live::StreamDiagnostics& d = parser_->diagnostics();
     const live::LiveTrackerStats& t = tracker_.stats();
     const live::StreamClientStats& c = scanner_->stats();
-    const navmap::io::SensorReport& n = noise_report_;
     const auto num = [](long v) { return std::to_string(v); };
-    const auto value = [](double v, navmap::io::ValueSource source) {
-      return "{\"value\": " + JsonNumber(v) + ", \"source\": \"" + navmap::io::ToString(source) +
-             "\"}";
-    };
     std::string odometry = "null";
     if (opt_.odometry) {
       const auto& r = odometry_reader_.stats();
@@ -476,13 +471,9 @@ class Session {
            ", \"bytes\": " + num(d.bytes) + ", \"telegrams\": " + num(d.telegrams) +
            ", \"other_telegrams\": " + num(d.other_telegrams) +
            ", \"connects\": " + num(c.connects) + ", \"reconnects\": " + num(Reconnects()) +
-           ", \"lost\": " + num(c.lost) + ", \"silent\": " + num(c.idle_timeouts) +
-           "}, \"range_noise_m\": " + value(n.range_noise_m, n.range_noise_source) +
-           ", \"range_noise_scans\": " + num(static_cast<long>(n.range_noise_scans)) +
-           ", \"range_noise_per_m\": " +
-           value(n.range_noise_per_m >= 0.0 ? n.range_noise_per_m : std::nan(""),
-                 n.range_noise_per_m_source) +
-           ", \"odometry\": " + odometry + ", \"clock\": " + clock +
+           ", \"lost\": " + num(c.lost) + ", \"silent\": " + num(c.idle_timeouts) + "}, " +
+           navmap_apps::RangeNoiseJsonMembers(noise_report_) + ", \"odometry\": " + odometry +
+           ", \"clock\": " + clock +
            ", \"prediction\": " + JsonString(tracker_.prediction_source()) +
            ", \"skipped\": {\"garbage_bytes\": " + num(d.garbage_bytes) +
            ", \"bad_checksums\": " + num(d.checksum_errors) +
