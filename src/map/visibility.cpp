@@ -47,6 +47,11 @@ bool Inside(const StoredPolygon& poly, const Eigen::Vector2d& p) {
 /// In the polygon index, marks a cell that lies wholly inside some stored polygon.
 constexpr int kInteriorCell = -1;
 
+/// Whether a cell of the polygon index (its ids, or null) lies wholly inside a stored polygon.
+bool InteriorCell(const std::vector<int>* ids) {
+  return ids != nullptr && std::find(ids->begin(), ids->end(), kInteriorCell) != ids->end();
+}
+
 /// A stored polygon from map-frame vertices.
 StoredPolygon Compact(const std::vector<Eigen::Vector2d>& poly, const Pose2& T_map_sensor) {
   StoredPolygon out;
@@ -170,7 +175,7 @@ double Area(const std::vector<Eigen::Vector2d>& poly) {
 bool SeenFree(const MapState& map, const Eigen::Vector2d& p) {
   const std::vector<int>* ids = map.polygon_index.Find(CellOf(p, map.params.cell_size_m));
   if (ids == nullptr) return false;
-  if (std::find(ids->begin(), ids->end(), kInteriorCell) != ids->end()) return true;
+  if (InteriorCell(ids)) return true;
   // The newest polygons first: they were taken nearest to where the robot is now.
   return std::any_of(ids->rbegin(), ids->rend(), [&](int id) {
     return id != kInteriorCell && Inside(map.polygons[static_cast<std::size_t>(id)], p);
@@ -186,8 +191,7 @@ void IndexPolygon(MapState& map, int id) {
   // often it is seen (scans of 1 km, each stored, held 1.5 million ids apiece); only the cells
   // a polygon's boundary crosses take its id.
   ForEachCellOfPolygon(poly.vertices, cell, [&](Cell c, bool interior) {
-    const std::vector<int>* ids = map.polygon_index.Find(c);
-    if (ids != nullptr && std::find(ids->begin(), ids->end(), kInteriorCell) != ids->end()) return;
+    if (InteriorCell(map.polygon_index.Find(c))) return;
     map.polygon_index.Add(c, interior ? kInteriorCell : id);
   });
 }
