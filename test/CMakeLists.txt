@@ -126,6 +126,16 @@ if(NAVMAP_BUILD_APPS)
                    ${navmap_bag_dir}/hall.log.truth.tum ${CMAKE_CURRENT_BINARY_DIR}/evo)
   set_tests_properties(evo_reads_navmap_trajectories PROPERTIES FIXTURES_REQUIRED bags)
 endif()
+# csail-corrected's keyframes scored against the manually checked relations of the full
+# mit-csail log (bench/truth_relations): navmap as is at least as good as the GMapping reference
+# it is judged against in bench/real_logs, and within 0.4 deg of local rotation. Skipped (77)
+# without ../shared/data.
+if(NAVMAP_BUILD_APPS)
+  add_test(NAME truth_relations_csail
+           COMMAND ${NAVMAP_TEST_PYTHON} ${PROJECT_SOURCE_DIR}/bench/truth_relations --check
+                   --seeds 0 --build ${PROJECT_BINARY_DIR})
+  set_tests_properties(truth_relations_csail PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()
 # ROS 2 storage (sqlite3, MCAP) on bags written by the third-party writers: the fixtures are
 # made by test/bags/storage_fixtures.py with the Python of scripts/install-deps (rosbags, mcap).
 set(navmap_bag_fixtures ${CMAKE_CURRENT_BINARY_DIR}/bag_fixtures)
