@@ -1,7 +1,7 @@
 // sim_mapping: IncrementalMapper on simulated worlds with exact truth, scored with the relations
 // metric against the truth, next to the corrupted odometry it was given.
 //
-//   sim_mapping
+//   sim_mapping [--keyframes] [--sick]
 //
 // For each world: a seeded drive through free space (steps of at most 0.2 m and 0.1 rad, scans
 // 0.1 s apart, places revisited), Hokuyo UTM-30LX scans (one seed per scan), the odometry
@@ -9,6 +9,12 @@
 // exact, IncrementalMapper with default MapperParams on both, and the relations of the truth
 // (navmap/eval/reference_relations.hpp: consecutive pairs plus revisits). The long corridor also
 // runs with 2 % scale-biased odometry and reports the along-axis, cross-axis and heading errors.
+// With --keyframes the drives are five times longer and only their keyframes are mapped: the
+// scans where the robot has moved 1 m or turned 0.5 rad since the last one (GMapping's
+// linearUpdate and angularUpdate, as in the corrected logs of ../shared/data), with their own
+// stamps; the odometry is corrupted and the relations are made over the keyframes. With --sick
+// the scanner is the corrected logs' SICK LMS 2xx instead of the Hokuyo: 361 beams over 180 deg,
+// sigma 1 cm, 80 m, no echo written as the 81.91 m code.
 // Prints one markdown table. Everything is seeded: the figures are the same on every run; only
 // the times vary.
 
@@ -43,6 +49,9 @@ constexpr double kScanDtS = 0.1;      // time between scans
 constexpr int kMaxScans = 500;        // scans of a random tour
 constexpr double kClearanceM = 0.45;  // least distance of the drive from any wall
 constexpr double kRadToDeg = 180.0 / navmap::kPi;
+constexpr double kKeyframeM = 1.0;      // --keyframes: a keyframe after this distance ...
+constexpr double kKeyframeRad = 0.5;    // ... or this turn since the last one
+constexpr int kKeyframeDriveScale = 5;  // --keyframes: drives this many times longer
 
 // ---- The drive -------------------------------------------------------------------------------
 
@@ -119,6 +128,19 @@ eval::Trajectory Drive(const sim::World& world, const Points& waypoints, int max
     truth.push_back({static_cast<double>(truth.size()) * kScanDtS, Pose2(p.x(), p.y(), heading)});
   }
   return truth;
+}
+
+/// The keyframes of a drive: its first pose, then every pose 1 m or 0.5 rad from the last
+/// keyframe (kKeyframeM, kKeyframeRad).
+eval::Trajectory Keyframes(const eval::Trajectory& drive) {
+  eval::Trajectory out{drive.at(0)};
+  for (std::size_t k = 1; k < drive.size(); ++k) {
+    const Pose2 step = out.back().T_world_robot.Between(drive[k].T_world_robot);
+    if (step.translation().norm() >= kKeyframeM || std::abs(step.theta()) >= kKeyframeRad) {
+      out.push_back(drive[k]);
+    }
+  }
+  return out;
 }
 
 // ---- Mapping and scoring ---------------------------------------------------------------------
@@ -235,8 +257,20 @@ std::vector<Case> Cases() {
   return cases;
 }
 
-std::vector<navmap::Scan> SimulateScans(const Case& c, const eval::Trajectory& truth) {
-  const sim::Simulator simulator(sim::HokuyoUtm30lx());
+/// The corrected logs' scanner (--sick): a SICK LMS 2xx in cm mode.
+sim::SimSensorParams SickLms() {
+  sim::SimSensorParams p = sim::SickPls();
+  p.name = "SICK LMS 2xx";
+  p.max_range_m = 80.0;
+  p.range_noise_m = p.far_range_noise_m = 0.01;
+  p.no_echo = sim::NoEchoReading::kCode;
+  p.no_echo_code_m = 81.91;
+  return p;
+}
+
+std::vector<navmap::Scan> SimulateScans(const Case& c, const eval::Trajectory& truth,
+                                        const sim::SimSensorParams& scanner) {
+  const sim::Simulator simulator(scanner);
   std::vector<navmap::Scan> scans;
   for (std::size_t k = 0; k < truth.size(); ++k) {
     const std::uint64_t seed = c.seed * 1000003 + k;
@@ -264,9 +298,11 @@ void PrintRow(const std::string& world, const std::string& odometry_name, std::s
               MeanPair(navmap.all).c_str(), ratio, median_ms, corridor.c_str(), verdict.c_str());
 }
 
-void RunCase(const Case& c) {
-  const eval::Trajectory truth = Drive(c.world, c.waypoints, c.max_scans);
-  const std::vector<navmap::Scan> scans = SimulateScans(c, truth);
+void RunCase(const Case& c, bool keyframes, const sim::SimSensorParams& scanner) {
+  const eval::Trajectory truth =
+      keyframes ? Keyframes(Drive(c.world, c.waypoints, kKeyframeDriveScale * c.max_scans))
+                : Drive(c.world, c.waypoints, c.max_scans);
+  const std::vector<navmap::Scan> scans = SimulateScans(c, truth, scanner);
   eval::ReferenceRelationsParams rp;
   rp.revisit_min_dt_s = 10.0;  // drives of 40-100 s: revisits after at least 100 scans
   const eval::ReferenceRelations relations = eval::MakeReferenceRelations(truth, rp);
@@ -330,7 +366,22 @@ void RunCase(const Case& c) {
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+  bool keyframes = false, sick = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--keyframes") {
+      keyframes = true;
+    } else if (a == "--sick") {
+      sick = true;
+    } else {
+      std::fprintf(stderr,
+                   "sim_mapping: unknown option '%s'\nusage: sim_mapping [--keyframes] [--sick]\n",
+                   argv[i]);
+      return 2;
+    }
+  }
+  const sim::SimSensorParams scanner = sick ? SickLms() : sim::HokuyoUtm30lx();
   try {
     std::printf(
         "| world | odometry | scans / revisits | odometry local [m / deg] "
@@ -338,7 +389,7 @@ int main() {
         "| navmap / odometry, all (translation) | median ms per scan | corridor | target |\n");
     std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (const Case& c : Cases()) {
-      RunCase(c);
+      RunCase(c, keyframes, scanner);
       std::fflush(stdout);
     }
   } catch (const std::exception& e) {
