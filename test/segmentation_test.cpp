@@ -13,6 +13,8 @@
 #include "navmap/geometry/angles.hpp"
 #include "navmap/segmentation/segmenter.hpp"
 #include "navmap/segmentation/surface_beams.hpp"
+#include "navmap/sim/simulator.hpp"
+#include "navmap/sim/world.hpp"
 #include "support/scans.hpp"
 
 namespace navmap {
@@ -362,6 +364,37 @@ TEST(Segmenters, MixedPixelAtAnEndIsTrimmed) {
   SefSegmenter sef;
   const SegmentationResult rs = sef.Run(scan);
   EXPECT_GE(rs.diagnostics.points_trimmed + rs.diagnostics.points_dropped, 1);
+}
+
+// The far end of a corridor seen head-on, 69 m away, noise-free, with a log that states no growth
+// of its noise (the paper's 0.5 cm per metre then applies, 0.375 m at 69 m): the beams at +-2 deg
+// pass the corners and hit the side walls 0.345 m before the end wall. They are points of other
+// walls, 0.27 m off the end wall's line where a range error moves a point by itself along the
+// beam; kept, they pulled the wall's fit 8 cm towards the robot.
+TEST(Segmenters, AFarWallSeenHeadOnKeepsOffThePointsOfTheWallsBesideIt) {
+  const double distance_m = 69.0;
+  const double width_m = 2.0 * distance_m * std::tan(1.99 * kDeg);
+  sim::World corridor;
+  corridor.AddRoom({{0.0, 0.0}, {100.0, 0.0}, {100.0, width_m}, {0.0, width_m}});
+  sim::SimSensorParams sick = sim::SickPls();  // 361 beams over 180 deg
+  sick.max_range_m = 80.0;
+  sick.range_noise_m = sick.far_range_noise_m = 0.0;
+  const Pose2 pose(100.0 - distance_m, 0.5 * width_m, 0.0);
+  const Scan scan = sim::Simulator(sick).Simulate(corridor, pose, 1).scan;
+  ASSERT_LT(scan.sensor.range_noise_per_m, 0.0);  // the growth is not stated
+  for (Algorithm a : {Algorithm::kLt, Algorithm::kIepf}) {
+    SCOPED_TRACE(ToString(a));
+    const SegmentationResult r = Segmenter(For(a)).Run(scan);
+    const Segment* end_wall = nullptr;
+    for (const Segment& s : r.segments) {
+      if (s.first_beam <= 180 && s.last_beam >= 180) end_wall = &s;
+    }
+    ASSERT_NE(end_wall, nullptr);
+    // Beams 177..183 (-1.5 .. 1.5 deg) hit the end wall; 176 and 184 the side walls.
+    EXPECT_GE(end_wall->first_beam, 177);
+    EXPECT_LE(end_wall->last_beam, 183);
+    EXPECT_NEAR(end_wall->distance_to_origin(), distance_m, 0.005);
+  }
 }
 
 TEST(Segmenters, SegmentCarriesItsFitAndCovariance) {

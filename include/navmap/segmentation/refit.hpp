@@ -100,7 +100,15 @@ struct TrimLimits {
     return {post.trim_sigmas * pts.range_noise_m,
             ScanThreshold::For(t, pts.range_noise_m, pts.range_noise_per_m)};
   }
-  [[nodiscard]] double At(double range_m) const { return std::max(noise_m, threshold.At(range_m)); }
+  /// The limit for point p (sensor frame) off `line`: the noise bound, or the segmenter's
+  /// threshold with its growth taken over the part of the range across the beam, |p . d| for
+  /// the line's direction d (r sin of the incidence angle). A range error lies along the beam
+  /// and moves a point off a line it meets head-on by itself, not by its range times a growth:
+  /// a far wall seen head-on keeps the noise bound, and the points beside it on the walls that
+  /// meet it at its corners are dropped instead of pulling it towards the robot.
+  [[nodiscard]] double At(const Eigen::Vector2d& p, const Line& line) const {
+    return std::max(noise_m, threshold.At(std::abs(p.dot(line.direction()))));
+  }
 };
 
 /// Stage 1: moments and least-squares line of the candidate.
@@ -110,8 +118,9 @@ inline void FitStage(const ScanPoints& pts, RefitWork& w) {
 }
 
 /// Stage 2, one pass of at most two: mixed pixels sit between two surfaces, at the end of the
-/// segment; end points farther off the line than both the noise bound and the segmenter's
-/// threshold are dropped and the line refitted.
+/// segment, and so do the points of the next walls at a far wall's corners; end points farther
+/// off the line than both the noise bound and the segmenter's threshold (its growth taken across
+/// the beam, TrimLimits::At) are dropped and the line refitted.
 inline void TrimPass(const ScanPoints& pts, const TrimLimits& limits, RefitWork& w,
                      SegmentationDiagnostics& diag) {
   PointRange& r = w.range;
@@ -120,9 +129,8 @@ inline void TrimPass(const ScanPoints& pts, const TrimLimits& limits, RefitWork&
     return;
   }
   const Eigen::Vector2d* xy = pts.xy.data();
-  const double* range_m = pts.range_m.data();
-  const bool trim_first = w.line.Distance(xy[r.first]) > limits.At(range_m[r.first]);
-  const bool trim_last = w.line.Distance(xy[r.last]) > limits.At(range_m[r.last]);
+  const bool trim_first = w.line.Distance(xy[r.first]) > limits.At(xy[r.first], w.line);
+  const bool trim_last = w.line.Distance(xy[r.last]) > limits.At(xy[r.last], w.line);
   w.trim_more = trim_first || trim_last;
   if (!w.trim_more) return;
   if (trim_first) w.moments.Remove(xy[r.first++]);
