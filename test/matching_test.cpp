@@ -130,6 +130,40 @@ TEST(Correlator, CorridorFallsBackOnThePriorAlongTheAxis) {
   EXPECT_LT(r.covariance(1, 1), 0.01 * r.covariance(0, 0));
 }
 
+TEST(Correlator, PolesBesideACorridorFixItsAxis) {
+  // The corridor above, with three poles 8 cm thick standing in it, 0.6-0.7 m from the walls
+  // (beyond the first gate of the walls' lines): too short for a segment, their points are on no
+  // line, and the map holds each densely. The lines leave the axis unobserved; the poles'
+  // points, solved with them, observe it.
+  sim::World corridor;
+  corridor.AddRoom({{-100, -1.2}, {100, -1.2}, {100, 1.2}, {-100, 1.2}});
+  for (const Eigen::Vector2d c : {Eigen::Vector2d(3.5, 0.6), Eigen::Vector2d(4.5, -0.5),
+                                  Eigen::Vector2d(6.0, 0.5)}) {
+    std::vector<Eigen::Vector2d> pole;
+    for (int k = 0; k < 8; ++k) {
+      pole.push_back(c + 0.04 * Eigen::Vector2d(std::cos(k * kPi / 4), std::sin(k * kPi / 4)));
+    }
+    corridor.AddObstacle(pole);
+  }
+  const Pose2 T_map(0.0, 0.0, 0.0), T_true(1.0, 0.1, 2 * kDeg);
+  const Scene s = MakeScene(corridor, T_map, T_true, 7);
+  const Pose2 guess(T_true.x() + 0.3, T_true.y() - 0.2, T_true.theta() + 1.5 * kDeg);
+  const PosePrior prior = PriorAt(guess, 0.5, 5 * kDeg);
+  const MatchResult r = Correlator().Match(s.map, s.scan.scan, s.segments, prior);
+  SCOPED_TRACE(Describe(r, T_true));
+  EXPECT_EQ(r.status, MatchStatus::kConverged);
+  EXPECT_EQ(r.observed_directions, 3);
+  EXPECT_NEAR(r.T_map_sensor.x(), T_true.x(), 0.02);
+  EXPECT_NEAR(r.T_map_sensor.y(), T_true.y(), 0.02);
+  EXPECT_NEAR(r.T_map_sensor.theta(), T_true.theta(), 0.3 * kDeg);
+  // Without the point terms the axis keeps the prediction, as in the corridor without poles.
+  CorrelatorParams lines_only;
+  lines_only.point_terms = false;
+  const MatchResult l = Correlator(lines_only).Match(s.map, s.scan.scan, s.segments, prior);
+  EXPECT_EQ(l.status, MatchStatus::kDegenerate) << Describe(l, T_true);
+  EXPECT_NEAR(l.T_map_sensor.x(), guess.x(), 0.05);
+}
+
 TEST(Correlator, UnusableMatchesSayWhy) {
   const sim::World world = sim::RoomWithBoxesWorld();
   const Pose2 T(3.0, 2.0, 0.3);

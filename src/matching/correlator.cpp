@@ -200,31 +200,34 @@ class Associator {
   }
 
   // A scan point on no scan segment and no map line (a trunk, a pole, clutter, a curved wall)
-  // against the map's points: a point-to-line term when the map's points within local_line_radius_m of the nearest
-  // one lie along a line (at least 3, their RMS distance to it at most kLineLike of their
+  // against the map's points. The nearest one makes a term only where the map samples its
+  // surface densely: at least kMinNeighbourhood map points within local_line_radius_m of it.
+  // Sparser map points (a wall seen at grazing incidence, the frontier of what the map has seen)
+  // cannot say where on their surface the scan point lies; a nearest-neighbour term there would
+  // pull the scan along the surface, along a corridor's axis. The term is point-to-line when
+  // those map points lie along a line (their RMS distance to it at most kLineLike of their
   // spread), else point-to-point with the nearest. Each is weighted by the scan term's sigma and
   // the map point's quantisation to its cell (uniform: cell / sqrt(12) per axis).
   void AssociateMapPoints(const ScanPoint& sp, const Eigen::Vector2d& p_map, double gate,
                           std::vector<Term>& terms) const {
+    constexpr std::size_t kMinNeighbourhood = 3;  // the nearest map point and two more
     const std::optional<Eigen::Vector2d> q = map_.NearestPoint(p_map, gate);
     if (!q) return;
+    map_.PointsNear(*q, params_.local_line_radius_m, near_points_);
+    if (near_points_.size() < kMinNeighbourhood) return;
     const double cell_m = map_.params().point_cell_m;
     const double inv_sigma = 1.0 / std::hypot(params_.point_sigma_m, cell_m / std::sqrt(12.0));
-    map_.PointsNear(*q, params_.local_line_radius_m, near_points_);
-    if (near_points_.size() >= 3) {
-      constexpr double kLineLike = 0.25;
-      const auto n = static_cast<long>(near_points_.size());
-      const LineMoments m = LineMoments::Of(near_points_.data(), n);
-      const Line l = m.Fit();
-      const double spread2 = (m.sxx() + m.syy()) / static_cast<double>(n);
-      const double residual2 = m.SquaredResidualSum(l) / static_cast<double>(n);
-      if (residual2 <= kLineLike * kLineLike * spread2) {
-        terms.push_back({PointLine(sp.p, l, inv_sigma), sp.p, sp.p, -1, *q, 1.0});
-        return;
-      }
+    constexpr double kLineLike = 0.25;
+    const auto n = static_cast<long>(near_points_.size());
+    const LineMoments m = LineMoments::Of(near_points_.data(), n);
+    const Line l = m.Fit();
+    const double spread2 = (m.sxx() + m.syy()) / static_cast<double>(n);
+    const double residual2 = m.SquaredResidualSum(l) / static_cast<double>(n);
+    if (residual2 <= kLineLike * kLineLike * spread2) {
+      terms.push_back({PointLine(sp.p, l, inv_sigma), sp.p, sp.p, -1, *q, 1.0});
+      return;
     }
-    terms.push_back({PointPoint(sp.p, *q, inv_sigma), sp.p, sp.p,
-                     -1, *q, 1.0});
+    terms.push_back({PointPoint(sp.p, *q, inv_sigma), sp.p, sp.p, -1, *q, 1.0});
   }
 
   // A scan segment matches every visible map segment of similar direction that it overlaps
@@ -563,13 +566,16 @@ MatchResult Correlator::MatchFrom(const NavMap& map, const Scan& scan,
   const MatchResult lines = Solve(Associator(map, params_, points, segments, false), params_,
                                   prior, use_prior, T_map_sensor_start, result);
   if (!params_.point_terms || params_.matcher != Matcher::kSegmentPoint ||
-      lines.status != MatchStatus::kTooFewMatches) {
+      (lines.status != MatchStatus::kTooFewMatches && lines.status != MatchStatus::kDegenerate)) {
     return lines;
   }
-  // Too few scan points lie on map lines (a sparse scene: trunks, poles, far buildings): the
-  // points on no line join the same problem, and that match is kept when it is usable and
-  // observes more directions, or has more inliers. (Not for a degenerate match: in a corridor
-  // the few points off the walls would decide the axis, which the walls leave to the prior.)
+  // Too few scan points lie on map lines (a sparse scene: trunks, poles, far buildings), or the
+  // lines leave a direction of the pose unobserved (a corridor's axis; a sparse scene seen over
+  // 180 deg): the points on no line join the same problem, and that match is kept when it is
+  // usable and observes more directions, or as many with more inliers. Only map points that
+  // sample their surface densely make a term (AssociateMapPoints), so the sparse points of the
+  // corridor's own walls seen at grazing incidence do not decide its axis; door frames, trunks
+  // and clutter that the map holds densely can.
   MatchResult all = Solve(Associator(map, params_, points, segments, true), params_, prior,
                           use_prior, T_map_sensor_start, result);
   all.iterations += lines.iterations;

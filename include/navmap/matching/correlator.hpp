@@ -54,12 +54,15 @@ struct CorrelatorParams {
   double point_sigma_m = 0.03;       ///< 1-sigma of a scan term [m], > 0
   double huber_sigmas = 2.0;         ///< Huber loss threshold in sigmas, > 0
   int point_stride = 1;              ///< use every n-th valid beam (segment-point, point-point), >= 1
-  /// Segment-point: when too few scan points match map lines (kTooFewMatches), the scan points on
-  /// no scan segment are matched to the map's points too (a local line of them, or the nearest
-  /// one) in a second solve, so that trunks, poles, clutter and curved walls count.
+  /// Segment-point: when too few scan points match map lines (kTooFewMatches), or the lines leave
+  /// a direction of the pose unobserved (kDegenerate), the scan points on no scan segment are
+  /// matched to the map's points too (a local line of them, or the nearest one) in a second
+  /// solve, kept when it observes more directions (or as many with more inliers), so that
+  /// trunks, poles, door frames, clutter and curved walls count.
   bool point_terms = true;
   /// Radius of the map's points that make a local line for such a point [m], > 0: five of the
-  /// map's 5 cm point cells either side.
+  /// map's 5 cm point cells either side. A nearest map point with fewer than two others within
+  /// it samples its surface too sparsely to say where on it the scan point lies: no term.
   double local_line_radius_m = 0.25;
   int min_matches = 15;              ///< fewer inlier points: status kTooFewMatches, >= 1
   /// A direction of the pose is observed by the scan when its information is at least this
