@@ -572,16 +572,18 @@ MatchResult Correlator::MatchFrom(const NavMap& map, const Scan& scan,
   // Too few scan points lie on map lines (a sparse scene: trunks, poles, far buildings), or the
   // lines leave a direction of the pose unobserved (a corridor's axis; a sparse scene seen over
   // 180 deg): the points on no line join the same problem, and that match is kept when it is
-  // usable and observes more directions, or as many with more inliers. Only map points that
-  // sample their surface densely make a term (AssociateMapPoints), so the sparse points of the
-  // corridor's own walls seen at grazing incidence do not decide its axis; door frames, trunks
-  // and clutter that the map holds densely can.
+  // usable and observes more directions with at least the lines' inliers (the point terms add
+  // evidence; a solve that loses the lines' own is not better), or as many directions with more
+  // inliers. Only map points that sample their surface densely make a term (AssociateMapPoints),
+  // so the sparse points of the corridor's own walls seen at grazing incidence do not decide its
+  // axis; door frames, trunks and clutter that the map holds densely can.
   MatchResult all = Solve(Associator(map, params_, points, segments, true), params_, prior,
                           use_prior, T_map_sensor_start, result);
   all.iterations += lines.iterations;
   all.rejected_values += lines.rejected_values;
   const bool better = all.usable() && (!lines.usable() ||
-                                       all.observed_directions > lines.observed_directions ||
+                                       (all.observed_directions > lines.observed_directions &&
+                                        all.inliers >= lines.inliers) ||
                                        (all.observed_directions == lines.observed_directions &&
                                         all.inliers > lines.inliers));
   return better ? all : lines;
