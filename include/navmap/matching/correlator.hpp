@@ -57,8 +57,9 @@ struct CorrelatorParams {
   /// Segment-point: when too few scan points match map lines (kTooFewMatches), or the lines leave
   /// a direction of the pose unobserved (kDegenerate), the scan points on no scan segment are
   /// matched to the map's points too (a local line of them, or the nearest one) in a second
-  /// solve, kept when it observes more directions (or as many with more inliers), so that
-  /// trunks, poles, door frames, clutter and curved walls count.
+  /// solve, kept when it observes more directions with at least as many inliers (or as many
+  /// directions with more inliers), so that trunks, poles, door frames, clutter and curved walls
+  /// count.
   bool point_terms = true;
   /// Radius of the map's points that make a local line for such a point [m], > 0: five of the
   /// map's 5 cm point cells either side. A nearest map point with fewer than two others within
