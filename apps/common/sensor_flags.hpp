@@ -166,8 +166,6 @@ inline std::string RangeNoiseJsonMembers(const navmap::io::SensorReport& s) {
 /// The sensor report as one JSON object.
 inline std::string SensorReportJson(const navmap::io::SensorReport& s) {
   using navmap::io::ToString;
-  std::string notes;
-  for (const std::string& n : s.notes) notes += (notes.empty() ? "" : ", ") + JsonString(n);
   return "{\"max_range_m\": " + SourcedJson(s.max_range_m, s.max_range_source) +
          ", \"min_range_m\": " + SourcedJson(s.min_range_m, s.min_range_source) + ", " +
          RangeNoiseJsonMembers(s) +
@@ -182,8 +180,8 @@ inline std::string SensorReportJson(const navmap::io::SensorReport& s) {
          "\", \"zero\": " + std::to_string(s.stamps_zero) +
          ", \"repeated\": " + std::to_string(s.stamps_repeated) +
          ", \"going_back\": " + std::to_string(s.stamps_back) +
-         ", \"not_finite\": " + std::to_string(s.stamps_not_finite) + "}" + ", \"notes\": [" +
-         notes + "]}";
+         ", \"not_finite\": " + std::to_string(s.stamps_not_finite) + "}" + ", \"notes\": " +
+         JsonStringArray(s.notes) + "}";
 }
 
 }  // namespace navmap_apps

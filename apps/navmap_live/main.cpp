@@ -18,7 +18,6 @@
 #include <cmath>
 #include <cstdio>
 #include <deque>
-#include <fstream>
 #include <memory>
 #include <optional>
 #include <string>
@@ -73,10 +72,7 @@ class Session {
         reuse_(opt.tracker.mapper.segmenter.algorithm == opt.stream_algorithm),
         start_(Clock::now()) {
     if (!opt.trajectory.empty()) tum_ = std::make_unique<navmap::eval::TumWriter>(opt.trajectory);
-    if (!opt.summary_json.empty()) {
-      summary_json_.open(opt.summary_json);
-      if (!summary_json_) throw navmap::Error("cannot write " + opt.summary_json);
-    }
+    if (!opt.summary_json.empty()) summary_json_.emplace(opt.summary_json);
     live::StreamClientParams sp;
     sp.endpoint = opt.scanner;
     sp.idle_timeout_s = opt.idle_timeout_s;
@@ -137,11 +133,7 @@ class Session {
     if (opt_.status != 0) std::fputc('\n', stderr);
     WriteOutputs();
     PrintSummary();
-    if (summary_json_.is_open()) {
-      summary_json_ << SummaryJson();
-      summary_json_.flush();
-      if (!summary_json_) throw navmap::Error("cannot write " + opt_.summary_json);
-    }
+    if (summary_json_) summary_json_->Write(SummaryJson());
     if (!strict_error_.empty()) {
       std::fprintf(stderr, "navmap_live: error: --strict: %s\n", strict_error_.c_str());
       return navmap_apps::kExitStrict;
@@ -633,7 +625,7 @@ class Session {
   const bool reuse_;                       // the mapper takes the streamed segments
   std::vector<navmap::Segment> streamed_;
   std::unique_ptr<navmap::eval::TumWriter> tum_;
-  std::ofstream summary_json_;  // --summary-json, opened first so that a bad path fails at once
+  std::optional<navmap_apps::SummaryFile> summary_json_;  // --summary-json, opened at start
   std::vector<navmap::Pose2> trajectory_;
   std::vector<navmap::Pose2> odometry_path_;  // the odometry paired with the tracked scans
   long aborted_ = 0, stream_segments_total_ = 0;

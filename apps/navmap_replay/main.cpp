@@ -25,15 +25,12 @@ namespace {
 struct Outputs {
   std::unique_ptr<navmap::eval::TumWriter> tum;
   std::ofstream report;
-  std::ofstream summary;  ///< --summary-json, opened first so that a bad path fails at once
+  std::optional<navmap_apps::SummaryFile> summary;  ///< --summary-json, opened first
   std::vector<navmap::Pose2> trajectory, odometry;
 };
 
 void OpenOutputs(const Options& opt, Outputs& out) {
-  if (!opt.summary_json.empty()) {
-    out.summary.open(opt.summary_json);
-    if (!out.summary) throw navmap::Error("cannot write " + opt.summary_json);
-  }
+  if (!opt.summary_json.empty()) out.summary.emplace(opt.summary_json);
   if (!opt.trajectory.empty()) out.tum = std::make_unique<navmap::eval::TumWriter>(opt.trajectory);
   if (!opt.report.empty()) {
     out.report.open(opt.report);
@@ -133,11 +130,9 @@ int Replay(const Options& opt) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   PrintSummary(stdout, opt.log, stats, reader->diagnostics(), reader->sensor_report(), mapper.map(),
                wall_s);
-  if (out.summary.is_open()) {
-    out.summary << SummaryJson(opt.log, stats, reader->diagnostics(), reader->sensor_report(),
-                               mapper.map(), wall_s);
-    out.summary.flush();
-    if (!out.summary) throw navmap::Error("cannot write " + opt.summary_json);
+  if (out.summary) {
+    out.summary->Write(SummaryJson(opt.log, stats, reader->diagnostics(), reader->sensor_report(),
+                                   mapper.map(), wall_s));
   }
   for (const std::string* f :
        {&opt.trajectory, &opt.map_json, &opt.svg, &opt.report, &opt.summary_json}) {

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "common/json.hpp"
 #include "common/sensor_flags.hpp"
 #include "navmap/io/log_reader.hpp"
 #include "navmap/matching/incremental_mapper.hpp"
@@ -133,21 +134,17 @@ inline std::string SummaryJson(const std::string& log, const ReplayStats& s,
                                double wall_s) {
   using navmap_apps::JsonNumber;
   using navmap_apps::JsonString;
+  using navmap_apps::JsonStringArray;
   const auto counts = [](const std::map<std::string, long>& m) {
     std::string out;
     for (const auto& [k, n] : m)
       out += (out.empty() ? "" : ", ") + JsonString(k) + ": " + std::to_string(n);
     return "{" + out + "}";
   };
-  const auto strings = [](const std::vector<std::string>& v) {
-    std::string out;
-    for (const std::string& t : v) out += (out.empty() ? "" : ", ") + JsonString(t);
-    return "[" + out + "]";
-  };
   const auto n = [](long v) { return std::to_string(v); };
   return "{\"log\": " + JsonString(log) + ", \"records\": " + n(r.records) +
          ", \"scans_read\": " + n(r.scans) + ", \"odometry_records\": " + n(r.odometry) +
-         ", \"log_notes\": " + strings(r.notes) +
+         ", \"log_notes\": " + JsonStringArray(r.notes) +
          ", \"sensor\": " + navmap_apps::SensorReportJson(sensor) + ", \"scans\": " + n(s.scans) +
          ", \"inserted\": " + n(s.inserted) + ", \"match\": " + counts(s.statuses) +
          ", \"prediction\": " + counts(s.predictions) +
@@ -161,7 +158,8 @@ inline std::string SummaryJson(const std::string& log, const ReplayStats& s,
          ", \"stamps_repaired\": " + n(s.stamps_repaired) +
          ", \"skipped\": {\"corrupt\": " + n(r.corrupt) +
          ", \"truncated\": " + (r.truncated ? "true" : "false") +
-         ", \"messages\": " + strings(r.messages) + "}, \"ignored\": " + counts(r.ignored) +
+         ", \"messages\": " + JsonStringArray(r.messages) +
+         "}, \"ignored\": " + counts(r.ignored) +
          ", \"time_per_scan_ms\": {\"median\": " + JsonNumber(s.Percentile(0.5)) +
          ", \"p95\": " + JsonNumber(s.Percentile(0.95)) +
          ", \"p99\": " + JsonNumber(s.Percentile(0.99)) +
