@@ -14,6 +14,7 @@
 #include <fstream>
 #include <random>
 #include <string>
+#include <tuple>
 
 #include "navmap/eval/trajectory.hpp"
 #include "navmap/io/log_reader.hpp"
@@ -105,12 +106,12 @@ TEST(LiveTools, TheRangeNoiseComesFromTheScansUnlessGiven) {
   const std::size_t at = out.find(said);
   ASSERT_NE(at, std::string::npos) << out;
   const double sigma = std::strtod(out.c_str() + at + said.size(), nullptr);
-  EXPECT_NE(out.find(" m (inferred), from 224 scans, growing ", at), std::string::npos) << out;
+  EXPECT_NE(out.find(" m (inferred), from 225 scans, growing ", at), std::string::npos) << out;
   // The estimate of the library from the log's own scans (the telegrams round to 1 mm).
   navmap::RangeNoiseEstimator estimate;
   auto reader = navmap::io::OpenLog(kLog);
   navmap::Scan scan;
-  for (int k = 0; k < 224 && reader->Next(scan); ++k) estimate.Add(scan);
+  for (int k = 0; k < 225 && reader->Next(scan); ++k) estimate.Add(scan);
   EXPECT_NEAR(sigma, estimate.estimate(), 0.05 * estimate.estimate()) << out;
   const navmap::eval::Trajectory live = navmap::eval::ReadTum(tum);
   ASSERT_EQ(live.size(), ReplayWithOdometry().size()) << out;
@@ -123,7 +124,7 @@ TEST(LiveTools, TheRangeNoiseComesFromTheScansUnlessGiven) {
   EXPECT_NEAR(std::strtod(json.c_str() + noise_at + noise_key.size(), nullptr), sigma, 1e-5 * sigma)
       << json << out;
   for (const char* fact :
-       {"\"scans_tracked\": 225,", "\"range_noise_scans\": 224,", "\"scans_paired\": 225,",
+       {"\"scans_tracked\": 225,", "\"range_noise_scans\": 225,", "\"scans_paired\": 225,",
         "\"source\": \"inferred\"}, \"range_noise_scans\"", "\"bad_checksums\": 0,"}) {
     EXPECT_NE(json.find(fact), std::string::npos) << fact << "\n" << json;
   }
@@ -136,6 +137,65 @@ TEST(LiveTools, TheRangeNoiseComesFromTheScansUnlessGiven) {
   EXPECT_NE(out_given.find("sensor: range noise 0.02 m (flag), not growing with range (flag)"),
             std::string::npos)
       << out_given;
+}
+
+// A log that states no range noise (CARMEN, whose FLASER lines carry none): navmap_replay
+// estimates it from the scans it reads ahead, and navmap_live holds back as many (--infer-scans,
+// 100 by default) to estimate it from them; each later scan refines the estimate and is then
+// segmented with it, as in the replay: the two give the same poses. Tracking from the first
+// scan instead (--infer-scans 1) segments the first scans with a noise from fewer scans.
+TEST(LiveTools, HeldBackScansGiveTheReplaysNoiseAndPoses) {
+  // The shipped log as CARMEN: whole millimetres (as the telegrams carry them), its odometry
+  // and its stamps; its no-echo beams at their reading.
+  const std::string log = Dir() + "sena_flaser.clf";
+  {
+    std::ofstream out(log);
+    auto reader = navmap::io::OpenLog(kLog);
+    navmap::Scan scan;
+    char value[64];
+    while (reader->Next(scan)) {
+      ASSERT_TRUE(scan.T_odom_robot.has_value());
+      std::string line = "FLASER " + std::to_string(scan.size());
+      for (const double r : scan.ranges_m) {
+        std::snprintf(value, sizeof value, " %.3f", r);
+        line += value;
+      }
+      const navmap::Pose2& odo = *scan.T_odom_robot;
+      std::snprintf(value, sizeof value, " %.6f %.6f %.6f", odo.x(), odo.y(), odo.theta());
+      line += std::string(value) + value;
+      std::snprintf(value, sizeof value, " %.6f host %.6f", scan.stamp_s, scan.stamp_s);
+      out << line << value << "\n";
+    }
+  }
+  const std::string replay_tum = Dir() + "held_replay.tum";
+  ASSERT_EQ(Exit(std::system(("timeout 120 " NAVMAP_REPLAY_BIN " " + log + SanitizerArgs() +
+                              " --no-progress --trajectory " + replay_tum + " > /dev/null 2>&1")
+                                 .c_str())),
+            0);
+  const navmap::eval::Trajectory replay = navmap::eval::ReadTum(replay_tum);
+  ASSERT_EQ(replay.size(), 225u);
+  const auto live_run = [&](const std::string& args, const std::string& name) {
+    Emulator emu("--fast --odometry-port 0", 120, log);
+    EXPECT_FALSE(emu.port.empty());
+    EXPECT_EQ(emu.sensor_flags.find("--range-noise-m"), std::string::npos) << emu.sensor_flags;
+    const std::string tum = Dir() + name + ".tum";
+    const std::string json = Dir() + name + ".json";
+    EXPECT_EQ(RunLive(emu, args + " --trajectory " + tum + " --summary-json " + json, name), 0);
+    return std::make_tuple(navmap::eval::ReadTum(tum), ReadFile(Dir() + name + ".out"),
+                           ReadFile(json));
+  };
+  const auto [held, held_out, held_json] = live_run("", "live_held");
+  ASSERT_EQ(held.size(), replay.size()) << held_out;
+  EXPECT_LT(MaxDistance(held, replay), 1e-6) << held_out;
+  EXPECT_NE(held_out.find("start: the first 100 scans held back "), std::string::npos) << held_out;
+  EXPECT_NE(held_json.find("\"held_scans\": 100,"), std::string::npos) << held_json;
+
+  const auto [at_once, at_once_out, at_once_json] = live_run("--infer-scans 1", "live_at_once");
+  ASSERT_EQ(at_once.size(), replay.size()) << at_once_out;
+  EXPECT_EQ(at_once_out.find("held back"), std::string::npos) << at_once_out;
+  EXPECT_NE(at_once_json.find("\"held_scans\": 0,"), std::string::npos) << at_once_json;
+  // The hold is what makes them equal (0.01 m apart without it).
+  EXPECT_GT(MaxDistance(at_once, replay), 1e-3) << at_once_out;
 }
 
 // Issue 13: devices in the field. An MRS1104 sends each scan as 4 layers (0, -2.5, +2.5, -5

@@ -70,6 +70,7 @@ class Session {
         sef_(opt.tracker.mapper.segmenter.sef),
         lt_(opt.tracker.mapper.segmenter.lt),
         reuse_(opt.tracker.mapper.segmenter.algorithm == opt.stream_algorithm),
+        holding_(opt.infer_scans > 1 && (!opt.noise.range_noise_m || !opt.noise.range_noise_per_m)),
         start_(Clock::now()) {
     if (!opt.trajectory.empty()) tum_ = std::make_unique<navmap::eval::TumWriter>(opt.trajectory);
     if (!opt.summary_json.empty()) summary_json_.emplace(opt.summary_json);
@@ -128,6 +129,10 @@ class Session {
     else
       while (!queued_.empty()) TrackOne();
     queued_.clear();
+    // Scans still held back (fewer than --infer-scans came, even after Ctrl-C) are tracked now,
+    // with the noise estimated from all of them.
+    ReleaseHeld();
+    while (!queued_.empty()) TrackOne();
     tracker_.Flush();
     Status(true);
     if (opt_.status != 0) std::fputc('\n', stderr);
@@ -265,13 +270,16 @@ class Session {
   }
   // The range noise of the scan that begins, and its growth with range: the flags' values, else
   // the estimate from the scans so far (the telegrams state neither), else 0.01 m and the
-  // paper's growth. The whole scan is segmented with the model its first beam saw, so that the
-  // streamed segments are the mapper's.
+  // paper's growth. The whole scan is streamed through the segmenter with the model its first
+  // beam saw; when the mapper takes the streamed segments, it has that model too (Completed).
   void ApplyRangeNoise(navmap::SensorModel& sensor) {
+    ResolveRangeNoise(sensor);
+    noise_applied_ = true;
+  }
+  void ResolveRangeNoise(navmap::SensorModel& sensor) {
     sensor.range_noise_m = 0.0;  // not stated
     sensor.range_noise_per_m = -1.0;
     navmap::io::ResolveRangeNoise(opt_.noise, noise_, sensor, noise_report_);
-    noise_applied_ = true;
   }
   // The last beam (the header gives the count) closes the last segment at once, before the
   // telegram's tail and checksum have arrived.
@@ -299,14 +307,43 @@ class Session {
     scan.sensor.range_noise_m = noise_report_.range_noise_m;
     scan.sensor.range_noise_per_m = noise_report_.range_noise_per_m;
     noise_applied_ = false;
-    // The estimate takes in every completed scan while a flag leaves something to it.
-    if (!opt_.noise.range_noise_m || !opt_.noise.range_noise_per_m) noise_.Add(scan);
+    // The estimate takes in every completed scan while a flag leaves something to it. A scan
+    // the mapper segments itself (not with the streamed segments) then gets the estimate with
+    // it, as navmap_replay's scans do.
+    if (!opt_.noise.range_noise_m || !opt_.noise.range_noise_per_m) {
+      noise_.Add(scan);
+      if (!reuse_) ResolveRangeNoise(scan.sensor);
+    }
     stream_segments_ = static_cast<int>(streamed_.size());
     stream_segments_total_ += stream_segments_;
     scan.stamp_s = Stamp(h);
+    if (holding_) {
+      // Its streamed segments had the noise of the scans before it: the mapper segments it.
+      if (held_.empty()) hold_start_ = Clock::now();
+      held_.push_back({std::move(scan), {}, false});
+      streamed_ = {};
+      if (static_cast<int>(held_.size()) >= opt_.infer_scans) {
+        ReleaseHeld();
+        asio::post(io_, [this] { TrackQueued(); });
+      }
+      return;
+    }
     queued_.push_back({std::move(scan), std::move(streamed_)});
     streamed_ = {};
     if (queued_.size() == 1) asio::post(io_, [this] { TrackQueued(); });
+  }
+  // The end of the hold: the scans held back get the noise estimated from all of them (as
+  // navmap_replay's first scans get the estimate of the scans it read ahead) and are queued.
+  void ReleaseHeld() {
+    if (!holding_) return;
+    holding_ = false;
+    held_scans_ = static_cast<long>(held_.size());
+    if (!held_.empty()) held_s_ = std::chrono::duration<double>(Clock::now() - hold_start_).count();
+    for (Queued& q : held_) {
+      ResolveRangeNoise(q.scan.sensor);
+      queued_.push_back(std::move(q));
+    }
+    held_.clear();
   }
   void TrackQueued() {
     if (queued_.empty()) return;
@@ -323,7 +360,7 @@ class Session {
     // When the mapper segments with the streaming algorithm (and its parameters), it takes the
     // streamed segments, which are what it would compute: the scan is segmented by the time
     // its telegram has ended.
-    if (reuse_)
+    if (reuse_ && q.streamed)
       tracker_.PushScan(std::move(q.scan), SteadySeconds(), std::move(q.segments));
     else
       tracker_.PushScan(std::move(q.scan), SteadySeconds());
@@ -398,6 +435,12 @@ class Session {
       std::snprintf(lead, sizeof lead, "mapped");
     else
       std::snprintf(lead, sizeof lead, "%.2f ms early", stream_lead_ms_);
+    if (holding_) {
+      std::fprintf(stderr, "\r%zu of %d scans held back to estimate the range noise ",
+                   held_.size(), opt_.infer_scans);
+      std::fflush(stderr);
+      return;
+    }
     std::fprintf(stderr,
                  "\r%ld scans %.1f/s  pose %.2f %.2f %.1f°  map %zu  %s  stream %d segs (%s)  "
                  "errors %ld  aborted %ld  reconnects %ld ",
@@ -464,7 +507,9 @@ class Session {
            ", \"other_telegrams\": " + num(d.other_telegrams) +
            ", \"connects\": " + num(c.connects) + ", \"reconnects\": " + num(Reconnects()) +
            ", \"lost\": " + num(c.lost) + ", \"silent\": " + num(c.idle_timeouts) + "}, " +
-           navmap_apps::RangeNoiseJsonMembers(noise_report_) + ", \"odometry\": " + odometry +
+           navmap_apps::RangeNoiseJsonMembers(noise_report_) +
+           ", \"held_scans\": " + num(held_scans_) + ", \"held_s\": " + JsonNumber(held_s_) +
+           ", \"odometry\": " + odometry +
            ", \"clock\": " + clock +
            ", \"prediction\": " + JsonString(tracker_.prediction_source()) +
            ", \"skipped\": {\"garbage_bytes\": " + num(d.garbage_bytes) +
@@ -494,6 +539,10 @@ class Session {
         opt_.scanner.ToString().c_str(), d.bytes, d.telegrams, d.other_telegrams, c.connects,
         Reconnects(), c.lost, c.idle_timeouts);
     std::printf("  sensor: range noise %s\n", navmap_apps::RangeNoiseText(noise_report_).c_str());
+    if (held_scans_ > 0) {
+      std::printf("  start: the first %ld scans held back %.2f s to estimate it (--infer-scans)\n",
+                  held_scans_, held_s_);
+    }
     if (const auto* lms = dynamic_cast<const live::Lms2xxParser*>(parser_.get())) {
       const live::Lms2xxStatusCounts& s = lms->status_counts();
       std::printf(
@@ -636,8 +685,15 @@ class Session {
   struct Queued {
     navmap::Scan scan;
     std::vector<navmap::Segment> segments;  // streamed
+    bool streamed = true;                   // `segments` are the scan's (not a held scan)
   };
   std::deque<Queued> queued_;  // completed scans not yet tracked
+  // The first scans, held back while the noise is estimated from them (--infer-scans).
+  bool holding_;
+  std::vector<Queued> held_;
+  Clock::time_point hold_start_;
+  long held_scans_ = 0;
+  double held_s_ = 0.0;
   bool interrupted_ = false;
   long dropped_at_interrupt_ = 0;
   long no_surface_ = 0;  ///< tracked scans whose ranges lie on no surface (kNoSurface)

@@ -24,6 +24,7 @@ constexpr unsigned kCommonFlags = navmap_apps::kStrictFlag | navmap_apps::kConfi
                                   navmap_apps::kPrintConfigFlag | navmap_apps::kMapFlag |
                                   navmap_apps::kSvgFlag | navmap_apps::kTrajectoryFlag;
 constexpr double kMaxTimeoutS = navmap::live::kMaxStreamTimeoutS;
+constexpr int kMaxInferScans = 10000;  // scans held in memory at start: 10000 is 2 min at 75 Hz
 
 enum class Stamps { kSynced, kScanner, kHost };
 
@@ -42,6 +43,9 @@ struct Options : navmap_apps::CommonFlags {
   navmap::SensorModel sensor;
   // --range-noise-m and --range-noise-per-m; what they leave is estimated from the scans
   navmap::io::SensorOverrides noise;
+  // Scans held back before tracking begins, while one of those is estimated: the noise is
+  // estimated from them, as navmap_replay reads ahead ReaderOptions::infer_scans scans
+  int infer_scans = navmap::io::ReaderOptions{}.infer_scans;
   navmap::Pose2 T_robot_sensor;
   double angle_step_deg = 0.0;  // LMS2xx: 0 infers the step from the beam count
   unsigned scanner_baud = navmap::live::kLms2xxPowerUpBaud;  // LMS2xx: its speed when opened
@@ -69,8 +73,8 @@ inline void Usage(FILE* f) {
       "                   [--map out.json] [--svg out.svg] [--trajectory out.tum]\n"
       "                   [--summary-json summary.json]\n"
       "                   [--max-range-m M] [--min-range-m M] [--range-noise-m S]\n"
-      "                   [--range-noise-per-m G] [--sensor-pose X,Y,YAW] [--max-backoff-s S]\n"
-      "                   [--idle-timeout-s S]\n"
+      "                   [--range-noise-per-m G] [--infer-scans N] [--sensor-pose X,Y,YAW]\n"
+      "                   [--max-backoff-s S] [--idle-timeout-s S]\n"
       "                   [--exit-on-eof] [--strict] [--status|--no-status] [--print-config]\n"
       "Tracks the pose and the polygonal map live from a SICK scanner: LMS1xx/5xx/TiM over TCP\n"
       "(LMDscandata streaming) or LMS2xx/PLS over a serial line (continuous measured values).\n"
@@ -109,6 +113,10 @@ inline void Usage(FILE* f) {
       "                     until the first estimate, 0.01)\n"
       "  --range-noise-per-m  its growth per metre of range (default: estimated from the scans);\n"
       "                     IEPF's and LT's thresholds grow by at most 3 G per metre\n"
+      "  --infer-scans      while either is estimated, the first N scans are held back and\n"
+      "                     estimate it, then tracked with it, as navmap_replay does (default\n"
+      "                     100: the first pose comes N scans late, 1.3 s at 75 Hz); 1: from\n"
+      "                     the first scan on, with the scans so far\n"
       "  --sensor-pose      mounting of the scanner on the robot (default 0,0,0)\n"
       "  --idle-timeout-s   no byte for this long is a lost connection (default 3, at most\n"
       "                     86400; 0: never)\n"
@@ -272,6 +280,12 @@ inline bool TakeRangeFlag(navmap_apps::ArgParser& args, Options& o) {
     o.noise.range_noise_per_m = args.Number();
     if (!(*o.noise.range_noise_per_m >= 0 && *o.noise.range_noise_per_m <= 1))
       args.Fail("--range-noise-per-m: must be in [0, 1] m per m");
+  } else if (a == "--infer-scans") {
+    const double n = args.Number();
+    if (!(n >= 1 && n <= kMaxInferScans && n == std::floor(n)))
+      args.Fail("--infer-scans: must be a whole number in [1, " + std::to_string(kMaxInferScans) +
+                "]");
+    o.infer_scans = static_cast<int>(n);
   } else if (a == "--sensor-pose") {
     o.T_robot_sensor = ParsePose(args);
   } else {
