@@ -198,6 +198,21 @@ TEST(LiveTools, HeldBackScansGiveTheReplaysNoiseAndPoses) {
   EXPECT_GT(MaxDistance(at_once, replay), 1e-3) << at_once_out;
 }
 
+// A run that ends before --infer-scans scans came holds them all back; at the end of the stream
+// they are tracked, with the noise estimated from all of them, and the summary says so.
+TEST(LiveTools, ARunShorterThanTheHoldTracksEveryScanAtTheEnd) {
+  Emulator emu("--fast --odometry-port 0");
+  ASSERT_FALSE(emu.port.empty());
+  const std::string tum = Dir() + "live_all_held.tum";
+  ASSERT_EQ(RunLive(emu, "--infer-scans 1000 --trajectory " + tum, "live_all_held"), 0);
+  const std::string out = ReadFile(Dir() + "live_all_held.out");
+  EXPECT_NE(out.find("start: the first 225 scans held back "), std::string::npos) << out;
+  EXPECT_NE(out.find("225 scans paired, 0 without odometry"), std::string::npos) << out;
+  const navmap::eval::Trajectory live = navmap::eval::ReadTum(tum);
+  ASSERT_EQ(live.size(), ReplayWithOdometry().size()) << out;
+  EXPECT_LT(MaxDistance(live, ReplayWithOdometry()), 0.02) << out;
+}
+
 // Issue 13: devices in the field. An MRS1104 sends each scan as 4 layers (0, -2.5, +2.5, -5
 // degree); only the layer at 0 degree, which carries the log's ranges, is tracked: one scan per
 // revolution, the same trajectory as the replay.
