@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -149,10 +150,8 @@ void PrintHeader() {
               "[ms]", "", "", "", "[cm]", "[cm]");
 }
 
-void WriteSummaryJson(const std::string& path, const char* alg, double threshold_m, const TableRow& r,
-                      const navmap::io::SensorReport& sensor) {
-  std::ofstream out(path);
-  if (!out) throw navmap::Error("cannot write " + path);
+std::string SummaryJson(const char* alg, double threshold_m, const TableRow& r,
+                        const navmap::io::SensorReport& sensor) {
   const double total = r.t_pre_ms + r.t_seg_ms + r.t_post_ms;
   char buf[768];
   std::snprintf(buf, sizeof buf,
@@ -163,8 +162,7 @@ void WriteSummaryJson(const std::string& path, const char* alg, double threshold
                 alg, threshold_m, r.scans, r.PerScan(r.t_pre_ms), r.PerScan(r.t_seg_ms),
                 r.PerScan(r.t_post_ms), r.PerScan(total), r.s_min, r.s_mean(), r.s_max,
                 100.0 * r.PerScan(r.d_mean_sum_m), 100.0 * r.PerScan(r.d_max_sum_m));
-  out << buf << navmap_apps::SensorReportJson(sensor) << "}\n";
-  if (!out) throw navmap::Error("cannot write " + path);
+  return buf + navmap_apps::SensorReportJson(sensor) + "}\n";
 }
 
 }  // namespace
@@ -175,6 +173,10 @@ int RunMain(const Options& opt) {
     jsonl.open(opt.output);
     if (!jsonl) throw navmap::Error("cannot write " + opt.output);
   }
+  // Opened now, as navmap_replay's and navmap_live's: a path that cannot be written fails at
+  // once, not after the whole log.
+  std::optional<navmap_apps::SummaryFile> summary_json;
+  if (!opt.summary_json.empty()) summary_json.emplace(opt.summary_json);
   Picture picture;
   RunOutputs outputs{opt.output.empty() ? nullptr : &jsonl, opt.svg.empty() ? nullptr : &picture};
   navmap::io::ReadDiagnostics read_diag;
@@ -186,7 +188,7 @@ int RunMain(const Options& opt) {
   PrintRow(alg, t, row);
   PrintSummary(stdout, opt, row.diag, read_diag);
   navmap_apps::PrintSensorReport(stdout, sensor);
-  if (!opt.summary_json.empty()) WriteSummaryJson(opt.summary_json, alg, t, row, sensor);
+  if (summary_json) summary_json->Write(SummaryJson(alg, t, row, sensor));
   if (!opt.svg.empty()) {
     char caption[200];
     std::snprintf(caption, sizeof caption, "navmap_segment %s T=%.3f m: %ld scans, %.1f segments/scan",

@@ -22,6 +22,13 @@ file(READ ${OUT}/seg.svg svg)
 expect_in("${svg}" "^<svg ")
 expect_in("${svg}" "<line ")
 
+# A --summary-json path that cannot be written fails at once, before the log is segmented.
+run(1 ${LOG} --summary-json ${OUT}/no_such_dir/summary.json --no-progress)
+expect_in("${ERR_TEXT}" "navmap_segment: error: cannot write ${OUT}/no_such_dir/summary.json")
+if(OUT_TEXT MATCHES "iepf")
+  message(FATAL_ERROR "segmented the log before failing on the summary path:\n${OUT_TEXT}")
+endif()
+
 # 2. Each algorithm runs; --sweep reports stability.
 foreach(alg sef lt)
   run(0 ${LOG} --algorithm ${alg} --threshold-m 0.08 --no-progress)
