@@ -136,8 +136,16 @@ TEST(OdometryLines, ParsesAndFormatsTheTextStream) {
   const OdometrySample t{3.000001, Pose2(1.23456, -7.5, 0.1234567)};
   ASSERT_TRUE(ParseOdometryLine(FormatOdometryLine(t), s, error)) << error;
   EXPECT_EQ(s.stamp_s, 3.000001);
-  EXPECT_NEAR(s.T_odom_robot.x(), 1.23456, 1e-4);
-  EXPECT_NEAR(s.T_odom_robot.theta(), 0.1234567, 1e-6);
+  // The position reads back bit for bit (a log's odometry served by the emulator is its own),
+  // the heading within the rounding of Pose2's wrap into (-pi, pi].
+  EXPECT_EQ(s.T_odom_robot.x(), 1.23456);
+  EXPECT_EQ(s.T_odom_robot.y(), -7.5);
+  EXPECT_NEAR(s.T_odom_robot.theta(), 0.1234567, 1e-15);
+  const OdometrySample odd{1.0, Pose2(-0.0167813, 1.0 / 3.0, -2.718281828459045)};
+  ASSERT_TRUE(ParseOdometryLine(FormatOdometryLine(odd), s, error)) << error;
+  EXPECT_EQ(s.T_odom_robot.x(), -0.0167813);
+  EXPECT_EQ(s.T_odom_robot.y(), 1.0 / 3.0);
+  EXPECT_NEAR(s.T_odom_robot.theta(), -2.718281828459045, 1e-15);
 }
 
 TEST(OdometryLines, ReaderSplitsChunksCountsBadLinesAndTruncation) {

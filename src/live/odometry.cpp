@@ -152,7 +152,9 @@ bool ParseOdometryLine(std::string_view line, OdometrySample& out, std::string& 
 
 std::string FormatOdometryLine(const OdometrySample& s) {
   char buf[128];
-  std::snprintf(buf, sizeof buf, "%.6f %.6f %.6f %.9f\n", s.stamp_s, s.T_odom_robot.x(),
+  // The pose to the last bit (17 significant digits read back to the same double): a log's
+  // odometry served this way is the one its replay reads.
+  std::snprintf(buf, sizeof buf, "%.6f %.17g %.17g %.17g\n", s.stamp_s, s.T_odom_robot.x(),
                 s.T_odom_robot.y(), s.T_odom_robot.theta());
   return buf;
 }

@@ -110,8 +110,8 @@ class OdometryBuffer {
 /// and says why in `error` for anything else.
 bool ParseOdometryLine(std::string_view line, OdometrySample& out, std::string& error);
 
-/// Formats a sample as the line ParseOdometryLine reads (µs stamps, µm, 1e-9 rad), with
-/// the newline.
+/// Formats a sample as the line ParseOdometryLine reads (µs stamps; the pose to the last bit:
+/// it reads back as the same doubles), with the newline.
 std::string FormatOdometryLine(const OdometrySample& sample);
 
 /// Splits a byte stream into lines and parses them. Empty lines and lines starting with '#' are
