@@ -320,9 +320,10 @@ class Session {
     if (holding_) {
       // Its streamed segments had the noise of the scans before it: the mapper segments it.
       if (held_.empty()) hold_start_ = Clock::now();
+      held_beams_ += static_cast<long>(scan.size());
       held_.push_back({std::move(scan), {}, false});
       streamed_ = {};
-      if (static_cast<int>(held_.size()) >= opt_.infer_scans) {
+      if (static_cast<int>(held_.size()) >= opt_.infer_scans || held_beams_ >= kMaxHeldBeams) {
         ReleaseHeld();
         asio::post(io_, [this] { TrackQueued(); });
       }
@@ -692,8 +693,11 @@ class Session {
   bool holding_;
   std::vector<Queued> held_;
   Clock::time_point hold_start_;
-  long held_scans_ = 0;
+  long held_scans_ = 0, held_beams_ = 0;
   double held_s_ = 0.0;
+  // The hold also ends at this many beams (some 100 MB of scans): a scanner of many beams per
+  // scan with a large --infer-scans does not fill the memory.
+  static constexpr long kMaxHeldBeams = 4'000'000;
   bool interrupted_ = false;
   long dropped_at_interrupt_ = 0;
   long no_surface_ = 0;  ///< tracked scans whose ranges lie on no surface (kNoSurface)
