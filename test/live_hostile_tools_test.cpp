@@ -46,7 +46,10 @@ std::string Slurp(const std::string& path) {
 // Accepts connections on 127.0.0.1 and sends `unit` over and over to each, until stopped.
 class PatternServer {
  public:
-  explicit PatternServer(std::vector<std::uint8_t> unit) : unit_(std::move(unit)) {
+  // Sends `unit` over and over, as fast as the socket takes it, or one unit per `pause`.
+  explicit PatternServer(std::vector<std::uint8_t> unit,
+                         std::chrono::microseconds pause = std::chrono::microseconds(0))
+      : unit_(std::move(unit)), pause_(pause) {
     fd_ = socket(AF_INET, SOCK_STREAM, 0);
     sockaddr_in a{};
     a.sin_family = AF_INET;
@@ -68,17 +71,20 @@ class PatternServer {
 
  private:
   void Serve() {
-    std::vector<std::uint8_t> block;
-    while (block.size() < 65536) block.insert(block.end(), unit_.begin(), unit_.end());
+    std::vector<std::uint8_t> block = unit_;
+    while (pause_.count() == 0 && block.size() < 65536)
+      block.insert(block.end(), unit_.begin(), unit_.end());
     while (!stop_) {
       const int c = accept(fd_, nullptr, nullptr);
       if (c < 0) return;
       while (!stop_ && send(c, block.data(), block.size(), MSG_NOSIGNAL) > 0) {
+        if (pause_.count() > 0) std::this_thread::sleep_for(pause_);
       }
       close(c);
     }
   }
   std::vector<std::uint8_t> unit_;
+  std::chrono::microseconds pause_;
   int fd_ = -1, port_ = 0;
   std::atomic<bool> stop_{false};
   std::thread thread_;
@@ -199,9 +205,11 @@ std::vector<std::uint8_t> FarScanTelegram() {
 
 TEST(LiveHostile, ScansOfOneKilometreKeepMemoryBoundedAndSigintPrompt) {
   PatternServer server(FarScanTelegram());
-  const LiveRun r = RunThenInterrupt(
-      "--sick tcp://127.0.0.1:" + std::to_string(server.port()) + " --max-range-m 1000", 3.0,
-      "far_scans");
+  // Tracked from the first scan (--infer-scans 1): this is about the mapper's memory and the
+  // time from SIGINT to the exit while scans are tracked, not about the hold at the start.
+  const LiveRun r = RunThenInterrupt("--sick tcp://127.0.0.1:" + std::to_string(server.port()) +
+                                         " --max-range-m 1000 --infer-scans 1",
+                                     3.0, "far_scans");
   EXPECT_EQ(r.exit_code, 0) << r.out;
   // The scan being tracked at SIGINT is finished first (the mapper cannot be cut short): the
   // latency is one such scan's time, 25-125 ms with 1 km ranges on an idle machine, 500 ms on a
@@ -231,6 +239,30 @@ TEST(LiveHostile, ScansOfOneKilometreKeepMemoryBoundedAndSigintPrompt) {
   EXPECT_EQ(Count(r.out, "malformed"), 0) << r.out;
   std::printf("1 km scans: SIGINT to exit %.1f ms, max RSS %ld KiB\n", r.sigint_to_exit_ms,
               r.max_rss_kb);
+}
+
+// SIGINT while the first scans are held back for the range noise (--infer-scans): the exit is
+// as prompt as ever (the held scans are dropped, not tracked first), and the summary counts
+// them and says why.
+TEST(LiveHostile, SigintDuringTheHoldDropsTheHeldScansPromptly) {
+  // At most 500 scans a second: far fewer than 10000 come before the SIGINT.
+  PatternServer server(FarScanTelegram(), std::chrono::microseconds(2000));
+  const LiveRun r = RunThenInterrupt("--sick tcp://127.0.0.1:" + std::to_string(server.port()) +
+                                         " --max-range-m 1000 --infer-scans 10000",
+                                     1.0, "held_scans");
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_LT(r.sigint_to_exit_ms, 2000.0) << r.out;
+  EXPECT_NE(r.out.find("navmap_live: 0 scans tracked"), std::string::npos) << r.out;
+  const long held = Count(r.out, "completed scan(s) not tracked");
+  EXPECT_GE(held, 1) << r.out;
+  EXPECT_NE(r.out.find("not tracked: read just before the interrupt, or held back to estimate "
+                       "the range noise"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("start: the first " + std::to_string(held) + " scans held back "),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("interrupted before they were tracked"), std::string::npos) << r.out;
 }
 
 int RunArgs(const std::string& args, std::string& out) {

@@ -122,17 +122,25 @@ class Session {
 
   /// After the loop: process waiting scans, write the outputs, print the summary.
   int Finish() {
-    // After Ctrl-C the queued scans are dropped (at most those of the last chunk read); at the
-    // end of the stream or at --strict they are tracked.
-    if (interrupted_)
-      dropped_at_interrupt_ = static_cast<long>(queued_.size());
-    else
+    // After Ctrl-C the scans not tracked yet are dropped and counted, so that the exit is prompt:
+    // those queued (the last chunk's, or the held-back ones when the hold has just ended) and
+    // those still held back. At the end of the stream or at --strict they are tracked, the
+    // held-back ones with the noise estimated from all of them.
+    if (interrupted_) {
+      for (const Queued& q : queued_) dropped_held_ += q.held ? 1 : 0;
+      dropped_held_ += static_cast<long>(held_.size());
+      dropped_at_interrupt_ = static_cast<long>(queued_.size() + held_.size());
+      if (holding_ && !held_.empty()) {
+        held_scans_ = static_cast<long>(held_.size());
+        held_s_ = std::chrono::duration<double>(Clock::now() - hold_start_).count();
+        interrupted_in_hold_ = true;
+      }
+      held_.clear();
+    } else {
+      ReleaseHeld();
       while (!queued_.empty()) TrackOne();
+    }
     queued_.clear();
-    // Scans still held back (fewer than --infer-scans came, even after Ctrl-C) are tracked now,
-    // with the noise estimated from all of them.
-    ReleaseHeld();
-    while (!queued_.empty()) TrackOne();
     tracker_.Flush();
     Status(true);
     if (opt_.status != 0) std::fputc('\n', stderr);
@@ -321,7 +329,7 @@ class Session {
       // Its streamed segments had the noise of the scans before it: the mapper segments it.
       if (held_.empty()) hold_start_ = Clock::now();
       held_beams_ += static_cast<long>(scan.size());
-      held_.push_back({std::move(scan), {}, false});
+      held_.push_back({std::move(scan), {}, true});
       streamed_ = {};
       if (static_cast<int>(held_.size()) >= opt_.infer_scans || held_beams_ >= kMaxHeldBeams) {
         ReleaseHeld();
@@ -361,7 +369,7 @@ class Session {
     // When the mapper segments with the streaming algorithm (and its parameters), it takes the
     // streamed segments, which are what it would compute: the scan is segmented by the time
     // its telegram has ended.
-    if (reuse_ && q.streamed)
+    if (reuse_ && !q.held)
       tracker_.PushScan(std::move(q.scan), SteadySeconds(), std::move(q.segments));
     else
       tracker_.PushScan(std::move(q.scan), SteadySeconds());
@@ -428,6 +436,12 @@ class Session {
     const auto now = Clock::now();
     if (!force && now - last_status_ < std::chrono::milliseconds(100)) return;
     last_status_ = now;
+    if (holding_) {
+      std::fprintf(stderr, "\r%zu of %d scans held back to estimate the range noise ",
+                   held_.size(), opt_.infer_scans);
+      std::fflush(stderr);
+      return;
+    }
     const double s = std::chrono::duration<double>(now - start_).count();
     const live::LiveTrackerStats& t = tracker_.stats();
     const navmap::Pose2 pose = trajectory_.empty() ? navmap::Pose2() : trajectory_.back();
@@ -436,12 +450,6 @@ class Session {
       std::snprintf(lead, sizeof lead, "mapped");
     else
       std::snprintf(lead, sizeof lead, "%.2f ms early", stream_lead_ms_);
-    if (holding_) {
-      std::fprintf(stderr, "\r%zu of %d scans held back to estimate the range noise ",
-                   held_.size(), opt_.infer_scans);
-      std::fflush(stderr);
-      return;
-    }
     std::fprintf(stderr,
                  "\r%ld scans %.1f/s  pose %.2f %.2f %.1f°  map %zu  %s  stream %d segs (%s)  "
                  "errors %ld  aborted %ld  reconnects %ld ",
@@ -541,8 +549,10 @@ class Session {
         Reconnects(), c.lost, c.idle_timeouts);
     std::printf("  sensor: range noise %s\n", navmap_apps::RangeNoiseText(noise_report_).c_str());
     if (held_scans_ > 0) {
-      std::printf("  start: the first %ld scans held back %.2f s to estimate it (--infer-scans)\n",
-                  held_scans_, held_s_);
+      std::printf("  start: the first %ld scans held back %.2f s to estimate the range noise from "
+                  "them (--infer-scans)%s\n",
+                  held_scans_, held_s_,
+                  interrupted_in_hold_ ? "; interrupted before they were tracked" : "");
     }
     if (const auto* lms = dynamic_cast<const live::Lms2xxParser*>(parser_.get())) {
       const live::Lms2xxStatusCounts& s = lms->status_counts();
@@ -597,8 +607,9 @@ class Session {
           no_surface_);
     }
     if (dropped_at_interrupt_ > 0) {
-      std::printf("  %ld completed scan(s) not tracked: read just before the interrupt\n",
-                  dropped_at_interrupt_);
+      std::printf("  %ld completed scan(s) not tracked: read just before the interrupt%s\n",
+                  dropped_at_interrupt_,
+                  dropped_held_ > 0 ? ", or held back to estimate the range noise" : "");
     }
     if (d.out_of_range_beams > 0) {
       std::printf("  beams beyond %.0f m (no 2D scanner reaches there): %ld, taken as no return\n",
@@ -686,14 +697,15 @@ class Session {
   struct Queued {
     navmap::Scan scan;
     std::vector<navmap::Segment> segments;  // streamed
-    bool streamed = true;                   // `segments` are the scan's (not a held scan)
+    bool held = false;  // held back at the start: the mapper segments it (no `segments`)
   };
   std::deque<Queued> queued_;  // completed scans not yet tracked
   // The first scans, held back while the noise is estimated from them (--infer-scans).
   bool holding_;
   std::vector<Queued> held_;
   Clock::time_point hold_start_;
-  long held_scans_ = 0, held_beams_ = 0;
+  long held_scans_ = 0, held_beams_ = 0, dropped_held_ = 0;
+  bool interrupted_in_hold_ = false;  // Ctrl-C came before the held-back scans were tracked
   double held_s_ = 0.0;
   // The hold also ends at this many beams (some 100 MB of scans): a scanner of many beams per
   // scan with a large --infer-scans does not fill the memory.
