@@ -199,7 +199,8 @@ TEST(LiveTools, HeldBackScansGiveTheReplaysNoiseAndPoses) {
 }
 
 // A run that ends before --infer-scans scans came holds them all back; at the end of the stream
-// they are tracked, with the noise estimated from all of them, and the summary says so.
+// every one is tracked and paired with its odometry, and the summary says how many were held.
+// (That held scans get the estimate of all of them is HeldBackScansGiveTheReplaysNoiseAndPoses'.)
 TEST(LiveTools, ARunShorterThanTheHoldTracksEveryScanAtTheEnd) {
   Emulator emu("--fast --odometry-port 0");
   ASSERT_FALSE(emu.port.empty());
