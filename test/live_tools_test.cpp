@@ -167,12 +167,16 @@ TEST(LiveTools, HeldBackScansGiveTheReplaysNoiseAndPoses) {
       out << line << value << "\n";
     }
   }
-  const std::string replay_tum = Dir() + "held_replay.tum";
-  ASSERT_EQ(Exit(std::system(("timeout 120 " NAVMAP_REPLAY_BIN " " + log + SanitizerArgs() +
-                              " --no-progress --trajectory " + replay_tum + " > /dev/null 2>&1")
-                                 .c_str())),
-            0);
-  const navmap::eval::Trajectory replay = navmap::eval::ReadTum(replay_tum);
+  const auto replay_run = [&](const std::string& args, const std::string& name) {
+    const std::string tum = Dir() + name + ".tum";
+    EXPECT_EQ(Exit(std::system(("timeout 120 " NAVMAP_REPLAY_BIN " " + log + " " + args +
+                                SanitizerArgs() + " --no-progress --trajectory " + tum +
+                                " > /dev/null 2>&1")
+                                   .c_str())),
+              0);
+    return navmap::eval::ReadTum(tum);
+  };
+  const navmap::eval::Trajectory replay = replay_run("", "held_replay");
   ASSERT_EQ(replay.size(), 225u);
   const auto live_run = [&](const std::string& args, const std::string& name) {
     Emulator emu("--fast --odometry-port 0", 120, log);
@@ -196,6 +200,14 @@ TEST(LiveTools, HeldBackScansGiveTheReplaysNoiseAndPoses) {
   EXPECT_NE(at_once_json.find("\"held_scans\": 0,"), std::string::npos) << at_once_json;
   // The hold is what makes them equal (0.01 m apart without it).
   EXPECT_GT(MaxDistance(at_once, replay), 1e-3) << at_once_out;
+
+  // --infer-scans means the same to both tools: 20 scans held back live, 20 read ahead by the
+  // replay, the same poses (and not those of 100).
+  const navmap::eval::Trajectory replay_20 = replay_run("--infer-scans 20", "held_replay_20");
+  const auto [held_20, held_20_out, held_20_json] = live_run("--infer-scans 20", "live_held_20");
+  ASSERT_EQ(held_20.size(), replay_20.size()) << held_20_out;
+  EXPECT_LT(MaxDistance(held_20, replay_20), 1e-6) << held_20_out;
+  EXPECT_GT(MaxDistance(replay_20, replay), 1e-6);
 }
 
 // A run that ends before --infer-scans scans came holds them all back; at the end of the stream

@@ -45,7 +45,24 @@ inline const char* SensorFlagsUsage() {
          "  --range-noise-per-m G  its growth per metre of range (default: estimated from the\n"
          "                    scans); IEPF's and LT's thresholds grow by at most 3 G per metre\n"
          "  --sensor-pose X,Y,YAW  mounting of the scanner on the robot [m, m, rad]\n"
-         "  --fov-deg F       field of view of FLASER/RLASER scans (default 180)\n";
+         "  --fov-deg F       field of view of FLASER/RLASER scans (default 180)\n"
+         "  --infer-scans N   scans read ahead to infer the no-return code and the range noise\n"
+         "                    (default 100, at most 10000; navmap_live holds as many back)\n";
+}
+
+/// The most scans a tool reads ahead (navmap_replay, navmap_segment) or holds back
+/// (navmap_live) to infer the sensor model: 10000 is 2 min of a scanner at 75 Hz.
+inline constexpr int kMaxInferScans = 10000;
+
+/// Takes --infer-scans N (a whole number in [1, kMaxInferScans]) if it is the current argument.
+inline bool TakeInferScansFlag(ArgParser& args, int& infer_scans) {
+  if (args.arg() != "--infer-scans") return false;
+  const double n = args.Number();
+  if (!(n >= 1 && n <= kMaxInferScans && n == std::floor(n)))
+    args.Fail("--infer-scans: must be a whole number in [1, " + std::to_string(kMaxInferScans) +
+              "]");
+  infer_scans = static_cast<int>(n);
+  return true;
 }
 
 /// Takes the current argument if it is a sensor flag; false if it is not one.

@@ -24,7 +24,6 @@ constexpr unsigned kCommonFlags = navmap_apps::kStrictFlag | navmap_apps::kConfi
                                   navmap_apps::kPrintConfigFlag | navmap_apps::kMapFlag |
                                   navmap_apps::kSvgFlag | navmap_apps::kTrajectoryFlag;
 constexpr double kMaxTimeoutS = navmap::live::kMaxStreamTimeoutS;
-constexpr int kMaxInferScans = 10000;  // scans held in memory at start: 10000 is 2 min at 75 Hz
 
 enum class Stamps { kSynced, kScanner, kHost };
 
@@ -280,12 +279,7 @@ inline bool TakeRangeFlag(navmap_apps::ArgParser& args, Options& o) {
     o.noise.range_noise_per_m = args.Number();
     if (!(*o.noise.range_noise_per_m >= 0 && *o.noise.range_noise_per_m <= 1))
       args.Fail("--range-noise-per-m: must be in [0, 1] m per m");
-  } else if (a == "--infer-scans") {
-    const double n = args.Number();
-    if (!(n >= 1 && n <= kMaxInferScans && n == std::floor(n)))
-      args.Fail("--infer-scans: must be a whole number in [1, " + std::to_string(kMaxInferScans) +
-                "]");
-    o.infer_scans = static_cast<int>(n);
+  } else if (navmap_apps::TakeInferScansFlag(args, o.infer_scans)) {
   } else if (a == "--sensor-pose") {
     o.T_robot_sensor = ParsePose(args);
   } else {

@@ -110,6 +110,7 @@ int Replay(const Options& opt) {
   ro.strict = opt.strict;
   ro.sensor = opt.sensor;
   ro.bag = opt.bag;
+  ro.infer_scans = opt.infer_scans;
   auto reader = navmap::io::OpenLog(opt.log, ro);
   navmap::IncrementalMapper mapper(opt.params);
   Outputs out;

@@ -23,6 +23,7 @@ struct Options : navmap_apps::CommonFlags {
   navmap::MapperParams params;
   navmap::io::SensorOverrides sensor;
   navmap::io::BagOptions bag;  ///< ROS bags: topics and frames
+  int infer_scans = navmap::io::ReaderOptions{}.infer_scans;  ///< --infer-scans
   std::string report;
   std::string summary_json;  ///< the summary as JSON, written at the end
 };
@@ -36,7 +37,7 @@ inline void Usage(FILE* f) {
       "                     [--no-odometry] [--strict] [--progress|--no-progress] [--print-config]\n"
       "                     [--max-range-m M] [--min-range-m M] [--range-noise-m S]\n"
       "                     [--range-noise-per-m G] [--sensor-pose X,Y,YAW] [--fov-deg F]\n"
-      "                     [--scan-topic T]\n"
+      "                     [--infer-scans N] [--scan-topic T]\n"
       "                     [--odom-topic T] [--odom-frame F] [--base-frame F] [--laser-frame F]\n"
       "Builds the incremental polygonal navigation map of a CARMEN log (plain or .gz), an MRPT\n"
       "rawlog or a ROS bag (ROS 1 .bag; ROS 2 directory, .db3 or .mcap): each scan is segmented,\n"
@@ -73,6 +74,7 @@ inline Options ParseArgs(int argc, char** argv) {
       o.params.use_odometry = false;
     } else if (args.Common(o, kCommonFlags)) {
     } else if (navmap_apps::TakeSensorFlag(args, o.sensor)) {
+    } else if (navmap_apps::TakeInferScansFlag(args, o.infer_scans)) {
     } else if (navmap_apps::TakeBagFlag(args, o.bag)) {
     } else {
       args.TakeLog(o.log);

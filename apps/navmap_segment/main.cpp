@@ -106,6 +106,7 @@ TableRow RunOnce(const Options& opt, const navmap::SegmenterParams& params, RunO
   ro.strict = opt.strict;
   ro.sensor = opt.sensor;
   ro.bag = opt.bag;
+  ro.infer_scans = opt.infer_scans;
   auto reader = navmap::io::OpenLog(opt.log, ro);
   navmap::Segmenter segmenter(params);
   navmap::Scan scan;

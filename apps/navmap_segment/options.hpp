@@ -34,6 +34,7 @@ struct Options : navmap_apps::CommonFlags {
   navmap::SegmenterParams params;
   navmap::io::SensorOverrides sensor;
   navmap::io::BagOptions bag;  ///< ROS bags: topics and frames
+  int infer_scans = navmap::io::ReaderOptions{}.infer_scans;  ///< --infer-scans
   std::string output, summary_json;
   bool sweep = false;
 };
@@ -47,7 +48,7 @@ inline void Usage(FILE* f) {
       "                      [--print-config]\n"
       "                      [--max-range-m M] [--min-range-m M] [--range-noise-m S]\n"
       "                      [--range-noise-per-m G] [--sensor-pose X,Y,YAW] [--fov-deg F]\n"
-      "                      [--scan-topic T]\n"
+      "                      [--infer-scans N] [--scan-topic T]\n"
       "                      [--odom-topic T] [--odom-frame F] [--base-frame F] [--laser-frame F]\n"
       "LOG is a CARMEN log (plain or .gz), an MRPT rawlog or a ROS bag (ROS 1 .bag; ROS 2\n"
       "directory, .db3 or .mcap), detected from the content.\n"
@@ -94,6 +95,7 @@ inline Options ParseArgs(int argc, char** argv) {
       o.sweep = true;
     } else if (args.Common(o, kCommonFlags)) {
     } else if (navmap_apps::TakeSensorFlag(args, o.sensor)) {
+    } else if (navmap_apps::TakeInferScansFlag(args, o.infer_scans)) {
     } else if (navmap_apps::TakeBagFlag(args, o.bag)) {
     } else {
       args.TakeLog(o.log);

@@ -134,3 +134,10 @@ list(GET tum 4 fifth)
 expect_in("${fifth}" "^1.300000 ")
 run(4 ${OUT}/bad.log --strict --no-progress)
 expect_in("${ERR_TEXT}" "bad.log:3: ")
+
+# --infer-scans: a whole number of scans in [1, 10000], else a usage error naming it.
+foreach(bad 0 2.5 10001 abc)
+  run(2 ${LOG} --infer-scans ${bad} --no-progress)
+  expect_in("${ERR_TEXT}" "navmap_replay: error: --infer-scans: ")
+endforeach()
+run(0 ${LOG} --infer-scans 1 --no-progress)

@@ -95,3 +95,10 @@ if(EXISTS ${SHARED}/mit-csail/mit-csail.clf)
   run(0 ${SHARED}/mit-csail/mit-csail.clf --algorithm lt --no-progress)
   expect_in("${OUT_TEXT}" "1988 scans")
 endif()
+
+# --infer-scans: a whole number of scans in [1, 10000], else a usage error naming it.
+foreach(bad 0 2.5 10001 abc)
+  run(2 ${LOG} --infer-scans ${bad} --no-progress)
+  expect_in("${ERR_TEXT}" "navmap_segment: error: --infer-scans: ")
+endforeach()
+run(0 ${LOG} --infer-scans 1 --no-progress)
