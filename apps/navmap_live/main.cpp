@@ -331,7 +331,11 @@ class Session {
       held_beams_ += static_cast<long>(scan.size());
       held_.push_back({std::move(scan), {}, true});
       streamed_ = {};
-      if (static_cast<int>(held_.size()) >= opt_.infer_scans || held_beams_ >= kMaxHeldBeams) {
+      // The hold ends at --infer-scans scans, at kMaxHeldBeams, or before the odometry buffer
+      // would drop samples the held scans need (it keeps max_samples).
+      const live::OdometryBuffer& odometry = tracker_.odometry();
+      if (static_cast<int>(held_.size()) >= opt_.infer_scans || held_beams_ >= kMaxHeldBeams ||
+          2 * odometry.size() >= odometry.params().max_samples) {
         ReleaseHeld();
         asio::post(io_, [this] { TrackQueued(); });
       }
