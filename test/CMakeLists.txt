@@ -136,6 +136,15 @@ if(NAVMAP_BUILD_APPS)
                    --seeds 0 --build ${PROJECT_BINARY_DIR})
   set_tests_properties(truth_relations_csail PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()
+# navmap_live fed by the emulator gives navmap_replay's poses, within 5 mm (the telegrams'
+# millimetres), on the shipped log and on every log of ../shared/data there is
+# (bench/live_vs_replay --check; 25 s in Release with all nine).
+if(NAVMAP_BUILD_APPS)
+  add_test(NAME live_vs_replay_logs
+           COMMAND ${NAVMAP_TEST_PYTHON} ${PROJECT_SOURCE_DIR}/bench/live_vs_replay --check
+                   --build ${PROJECT_BINARY_DIR})
+  set_tests_properties(live_vs_replay_logs PROPERTIES TIMEOUT 1200)
+endif()
 # ROS 2 storage (sqlite3, MCAP) on bags written by the third-party writers: the fixtures are
 # made by test/bags/storage_fixtures.py with the Python of scripts/install-deps (rosbags, mcap).
 set(navmap_bag_fixtures ${CMAKE_CURRENT_BINARY_DIR}/bag_fixtures)
