@@ -70,7 +70,8 @@ class Session {
         sef_(opt.tracker.mapper.segmenter.sef),
         lt_(opt.tracker.mapper.segmenter.lt),
         reuse_(opt.tracker.mapper.segmenter.algorithm == opt.stream_algorithm),
-        holding_(opt.infer_scans > 1 && (!opt.noise.range_noise_m || !opt.noise.range_noise_per_m)),
+        estimating_noise_(!opt.noise.range_noise_m || !opt.noise.range_noise_per_m),
+        holding_(estimating_noise_ && opt.infer_scans > 1),
         start_(Clock::now()) {
     if (!opt.trajectory.empty()) tum_ = std::make_unique<navmap::eval::TumWriter>(opt.trajectory);
     if (!opt.summary_json.empty()) summary_json_.emplace(opt.summary_json);
@@ -317,10 +318,10 @@ class Session {
     noise_applied_ = false;
     // The estimate takes in every completed scan while a flag leaves something to it. A scan
     // the mapper segments itself (not with the streamed segments) then gets the estimate with
-    // it, as navmap_replay's scans do.
-    if (!opt_.noise.range_noise_m || !opt_.noise.range_noise_per_m) {
+    // it, as navmap_replay's scans do (a held scan gets it when the hold ends).
+    if (estimating_noise_) {
       noise_.Add(scan);
-      if (!reuse_) ResolveRangeNoise(scan.sensor);
+      if (!reuse_ && !holding_) ResolveRangeNoise(scan.sensor);
     }
     stream_segments_ = static_cast<int>(streamed_.size());
     stream_segments_total_ += stream_segments_;
@@ -688,6 +689,7 @@ class Session {
   navmap::io::SensorReport noise_report_;  // its range_noise fields: the model of the last scan
   bool noise_applied_ = false;             // the scan under way has its range noise (Begin)
   const bool reuse_;                       // the mapper takes the streamed segments
+  const bool estimating_noise_;  // the flags leave the noise or its growth to the estimate
   std::vector<navmap::Segment> streamed_;
   std::unique_ptr<navmap::eval::TumWriter> tum_;
   std::optional<navmap_apps::SummaryFile> summary_json_;  // --summary-json, opened at start
