@@ -70,6 +70,7 @@ add_library(navmap
   src/matching/correlative_search.cpp
   src/matching/correlator.cpp
   src/matching/incremental_mapper.cpp
+  src/matching/loop_closure.cpp
   src/matching/mapper_search.cpp
   src/map/nav_map.cpp
   src/map/merge.cpp

@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "navmap/eval/odometry_noise.hpp"
+#include "navmap/matching/loop_closure.hpp"
 #include "navmap/eval/reference_relations.hpp"
 #include "navmap/eval/relations.hpp"
 #include "navmap/eval/trajectory.hpp"
@@ -150,8 +151,11 @@ struct Run {
   double median_ms = 0.0;  // segmentation + correlation + map update per scan
 };
 
+bool g_close_loops = false;  // --close-loops: the poses of LoopCloser over the mapper's
+
 Run Map(const std::vector<navmap::Scan>& scans, const eval::Trajectory& odometry) {
   navmap::IncrementalMapper mapper;  // default MapperParams
+  navmap::LoopCloser closer(mapper.params());
   Run run;
   std::vector<double> ms;
   for (std::size_t k = 0; k < scans.size(); ++k) {
@@ -160,6 +164,11 @@ Run Map(const std::vector<navmap::Scan>& scans, const eval::Trajectory& odometry
     const navmap::StepResult step = mapper.Process(scan);
     run.estimate.push_back({scan.stamp_s, step.T_map_robot});
     ms.push_back(step.t_segment_ms + step.t_match_ms + step.t_map_ms);
+    if (g_close_loops) closer.Add(scan, step.T_map_robot);
+  }
+  if (g_close_loops) {
+    const std::vector<navmap::Pose2> closed = closer.Close();
+    for (std::size_t k = 0; k < closed.size(); ++k) run.estimate[k].T_world_robot = closed[k];
   }
   std::nth_element(ms.begin(), ms.begin() + static_cast<long>(ms.size() / 2), ms.end());
   run.median_ms = ms[ms.size() / 2];
@@ -374,9 +383,11 @@ int main(int argc, char** argv) {
       keyframes = true;
     } else if (a == "--sick") {
       sick = true;
+    } else if (a == "--close-loops") {
+      g_close_loops = true;
     } else {
       std::fprintf(stderr,
-                   "sim_mapping: unknown option '%s'\nusage: sim_mapping [--keyframes] [--sick]\n",
+                   "sim_mapping: unknown option '%s'\nusage: sim_mapping [--keyframes] [--sick] [--close-loops]\n",
                    argv[i]);
       return 2;
     }

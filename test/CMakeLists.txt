@@ -59,6 +59,7 @@ target_include_directories(matching_test PRIVATE ${PROJECT_SOURCE_DIR}/src/match
 target_link_libraries(matching_test PRIVATE Ceres::ceres)
 navmap_add_test(replay_test replay_test.cpp)
 navmap_add_test(incremental_mapper_test incremental_mapper_test.cpp)
+navmap_add_test(loop_closure_test loop_closure_test.cpp)
 navmap_add_test(correlative_search_test correlative_search_test.cpp)
 navmap_add_test(lms2xx_test lms2xx_test.cpp)
 navmap_add_test(lms2xx_faults_test lms2xx_faults_test.cpp)

@@ -169,9 +169,9 @@ TEST(LiveTools, HeldBackScansGiveTheReplaysNoiseAndPoses) {
   }
   const auto replay_run = [&](const std::string& args, const std::string& name) {
     const std::string tum = Dir() + name + ".tum";
-    EXPECT_EQ(Exit(std::system(("timeout 120 " NAVMAP_REPLAY_BIN " " + log + " " + args +
-                                SanitizerArgs() + " --no-progress --trajectory " + tum +
-                                " > /dev/null 2>&1")
+    EXPECT_EQ(Exit(std::system(("timeout 120 " NAVMAP_REPLAY_BIN " " + log +
+                                " --no-close-loops " + args + SanitizerArgs() +
+                                " --no-progress --trajectory " + tum + " > /dev/null 2>&1")
                                    .c_str())),
               0);
     return navmap::eval::ReadTum(tum);

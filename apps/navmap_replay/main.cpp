@@ -27,6 +27,8 @@ struct Outputs {
   std::ofstream report;
   std::optional<navmap_apps::SummaryFile> summary;  ///< --summary-json, opened first
   std::vector<navmap::Pose2> trajectory, odometry;
+  std::unique_ptr<navmap::LoopCloser> closer;  ///< unless --no-close-loops
+  std::vector<double> stamps;                  ///< the TUM stamps, written after the closure
 };
 
 void OpenOutputs(const Options& opt, Outputs& out) {
@@ -84,7 +86,12 @@ void ProcessScan(const navmap::Scan& scan, navmap::IncrementalMapper& mapper, Ou
   if (!HasValidBeam(scan)) ++stats.empty_scans;
   const navmap::StepResult step = mapper.Process(scan);
   const double stamp_s = TrajectoryStamp(scan.stamp_s, stats);
-  if (out.tum) out.tum->Write(stamp_s, step.T_map_robot);
+  if (out.closer) {
+    out.closer->Add(scan, step.T_map_robot);
+    out.stamps.push_back(stamp_s);
+  } else if (out.tum) {
+    out.tum->Write(stamp_s, step.T_map_robot);
+  }
   if (out.report.is_open())
     WriteReportLine(out.report, stats.scans, scan, step, mapper.map().segments().size());
   out.trajectory.push_back(step.T_map_robot);
@@ -93,13 +100,13 @@ void ProcessScan(const navmap::Scan& scan, navmap::IncrementalMapper& mapper, Ou
 }
 
 void WriteMapOutputs(const Options& opt, const navmap::IncrementalMapper& mapper,
-                     const Outputs& out) {
-  if (!opt.map_json.empty()) navmap::SaveMap(mapper.map(), opt.map_json);
+                     const navmap::NavMap& map, const Outputs& out) {
+  if (!opt.map_json.empty()) navmap::SaveMap(map, opt.map_json);
   if (!opt.svg.empty()) {
     navmap::MapSvgOptions svg;
     svg.caption = "navmap_replay " + opt.log;
     const std::vector<navmap::Pose2> none;
-    navmap::SaveMapSvg(mapper.map(), opt.svg, out.trajectory,
+    navmap::SaveMapSvg(map, opt.svg, out.trajectory,
                        mapper.params().use_odometry ? out.odometry : none, svg);
   }
 }
@@ -115,6 +122,7 @@ int Replay(const Options& opt) {
   navmap::IncrementalMapper mapper(opt.params);
   Outputs out;
   OpenOutputs(opt, out);
+  if (opt.loops.enabled) out.closer = std::make_unique<navmap::LoopCloser>(opt.params, opt.loops);
   ReplayStats stats;
   navmap_apps::Progress progress(opt.progress != 0);
   navmap::Scan scan;
@@ -125,15 +133,25 @@ int Replay(const Options& opt) {
     progress.Update(reader->progress(), index);
   }
   progress.Finish(index);
+  std::optional<navmap::NavMap> corrected;  // the map at the loop-closed poses
+  if (out.closer) {
+    stats.loops.emplace();
+    out.trajectory = out.closer->Close(&*stats.loops);
+    for (std::size_t k = 0; out.tum && k < out.stamps.size(); ++k) {
+      out.tum->Write(out.stamps[k], out.trajectory[k]);
+    }
+    if (stats.loops->loops > 0) corrected = out.closer->RebuildMap(out.trajectory);
+  }
   if (out.tum) out.tum->Close();
-  WriteMapOutputs(opt, mapper, out);
+  const navmap::NavMap& map = corrected ? *corrected : mapper.map();
+  WriteMapOutputs(opt, mapper, map, out);
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  PrintSummary(stdout, opt.log, stats, reader->diagnostics(), reader->sensor_report(), mapper.map(),
+  PrintSummary(stdout, opt.log, stats, reader->diagnostics(), reader->sensor_report(), map,
                wall_s);
   if (out.summary) {
     out.summary->Write(SummaryJson(opt.log, stats, reader->diagnostics(), reader->sensor_report(),
-                                   mapper.map(), wall_s));
+                                   map, wall_s));
   }
   for (const std::string* f :
        {&opt.trajectory, &opt.map_json, &opt.svg, &opt.report, &opt.summary_json}) {
@@ -148,9 +166,10 @@ int Run(int argc, char** argv) {
   Options opt = ParseArgs(argc, argv);
   navmap_apps::ConfigKeys keys;
   keys.Add("", opt.params);
+  keys.Add("loops.", opt.loops);
   navmap_apps::AddMapperAliases(keys);
   navmap_apps::AddSensorKeys(keys, opt.sensor);
-  if (!navmap_apps::Configure("navmap_replay", keys, opt, opt.params, opt.sensor)) {
+  if (!navmap_apps::Configure("navmap_replay", keys, opt, opt.params, opt.loops, opt.sensor)) {
     return navmap_apps::kExitOk;
   }
   return navmap_apps::StopAtFirstCorruptRecord(opt.strict, [&opt] { return Replay(opt); });

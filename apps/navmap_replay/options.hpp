@@ -9,6 +9,7 @@
 #include "common/mapper_config.hpp"
 #include "common/sensor_flags.hpp"
 #include "navmap/matching/incremental_mapper.hpp"
+#include "navmap/matching/loop_closure.hpp"
 
 namespace navmap_replay {
 
@@ -21,6 +22,7 @@ constexpr unsigned kCommonFlags = navmap_apps::kStrictFlag | navmap_apps::kProgr
 struct Options : navmap_apps::CommonFlags {
   std::string log;
   navmap::MapperParams params;
+  navmap::LoopClosureParams loops;  ///< --no-close-loops, and the --config keys loops.*
   navmap::io::SensorOverrides sensor;
   navmap::io::BagOptions bag;  ///< ROS bags: topics and frames
   int infer_scans = navmap::io::ReaderOptions{}.infer_scans;  ///< --infer-scans
@@ -34,7 +36,8 @@ inline void Usage(FILE* f) {
       "                     [--algorithm sef|lt|iepf] [--trajectory out.tum] [--map map.json]\n"
       "                     [--svg map.svg] [--report report.csv] [--summary-json s.json]\n"
       "                     [--config file]\n"
-      "                     [--no-odometry] [--strict] [--progress|--no-progress] [--print-config]\n"
+      "                     [--no-close-loops] [--no-odometry] [--strict]\n"
+      "                     [--progress|--no-progress] [--print-config]\n"
       "                     [--max-range-m M] [--min-range-m M] [--range-noise-m S]\n"
       "                     [--range-noise-per-m G] [--sensor-pose X,Y,YAW] [--fov-deg F]\n"
       "                     [--infer-scans N] [--scan-topic T]\n"
@@ -51,6 +54,9 @@ inline void Usage(FILE* f) {
       "  --summary-json  the summary as JSON: sensor model and sources, stamps, matches, skips,\n"
       "                  times, map size\n"
       "  --config        key = value file overriding parameters (see --print-config)\n"
+      "  --no-close-loops  keep the tracked poses (by default, at the end of the log, the\n"
+      "                  scans where the robot came back are matched with the earlier ones,\n"
+      "                  and a pose graph corrects the trajectory and the map)\n"
       "  --no-odometry   ignore the log's odometry (constant-velocity prediction)\n"
       "  --strict        stop at the first corrupt record (exit 4)\n");
   std::fputs(navmap_apps::SensorFlagsUsage(), f);
@@ -70,6 +76,8 @@ inline Options ParseArgs(int argc, char** argv) {
       o.report = args.Value();
     } else if (a == "--summary-json") {
       o.summary_json = args.Value();
+    } else if (a == "--no-close-loops") {
+      o.loops.enabled = false;
     } else if (a == "--no-odometry") {
       o.params.use_odometry = false;
     } else if (args.Common(o, kCommonFlags)) {

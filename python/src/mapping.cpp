@@ -8,6 +8,7 @@
 
 #include "bindings.hpp"
 #include "navmap/matching/incremental_mapper.hpp"
+#include "navmap/matching/loop_closure.hpp"
 #include "params.hpp"
 
 namespace navmap::python {
@@ -82,6 +83,49 @@ void BindResults(py::module_& m) {
       });
 }
 
+void BindLoopCloser(py::module_& m) {
+  py::class_<LoopClosureStats>(m, "LoopClosureStats", "What LoopCloser.close() did.")
+      .def_readonly("queries", &LoopClosureStats::queries, "scans that looked for a loop")
+      .def_readonly("candidates", &LoopClosureStats::candidates,
+                    "of them, with an earlier scan near enough")
+      .def_readonly("loops", &LoopClosureStats::loops, "loop edges added")
+      .def_readonly("solves", &LoopClosureStats::solves, "pose-graph solves")
+      .def_readonly("unkept_scans", &LoopClosureStats::unkept_scans,
+                    "scans past max_kept_beams (nodes only)")
+      .def_readonly("t_search_s", &LoopClosureStats::t_search_s)
+      .def_readonly("t_solve_s", &LoopClosureStats::t_solve_s);
+  py::class_<LoopCloser>(m, "LoopCloser",
+                         "Loop closure over a replayed trajectory, as navmap_replay does it: "
+                         "add() every scan with the mapper's pose, then close().")
+      .def(py::init([](const py::object& mapper, const py::object& params,
+                       const py::kwargs& kwargs) {
+             return std::make_unique<LoopCloser>(ParamsFrom<MapperParams>(mapper, py::dict()),
+                                                 ParamsFrom<LoopClosureParams>(params, kwargs));
+           }),
+           "mapper"_a = py::none(), "params"_a = py::none(),
+           "`mapper`: the MapperParams of the mapper that tracked the scans (default ones "
+           "when None); `params`: LoopClosureParams (or a dict) and/or its fields as keyword "
+           "arguments. Raises ValueError listing every broken rule.")
+      .def("add", &LoopCloser::Add, "scan"_a, "T_map_robot"_a,
+           "One scan and its pose from the mapper (StepResult.T_map_robot), in order.")
+      .def("__len__", &LoopCloser::size)
+      .def(
+          "close",
+          [](const LoopCloser& self) {
+            LoopClosureStats stats;
+            std::vector<Pose2> poses;
+            {
+              py::gil_scoped_release no_gil;
+              poses = self.Close(&stats);
+            }
+            return py::make_tuple(poses, stats);
+          },
+          "(poses, LoopClosureStats): the corrected pose of every scan added, in order. Runs "
+          "without the GIL.")
+      .def("rebuild_map", &LoopCloser::RebuildMap, "poses"_a,
+           "A NavMap of the scans added, inserted at `poses` (close()'s).");
+}
+
 }  // namespace
 
 void BindMapping(py::module_& m) {
@@ -91,7 +135,10 @@ void BindMapping(py::module_& m) {
                                       "The correlative search of uncertain predictions.");
   BindParams<MapperParams>(m, "MapperParams",
                            "Segmenter, correlator, map and motion model of the mapper.");
+  BindParams<LoopClosureParams>(m, "LoopClosureParams",
+                                "Loop closure over a replayed trajectory (navmap_replay's).");
   BindResults(m);
+  BindLoopCloser(m);
   py::class_<Mapper>(m, "IncrementalMapper",
                      "The incremental map, end to end: each scan is segmented, predicted by "
                      "dead reckoning, correlated with the map and, when the match is usable, "

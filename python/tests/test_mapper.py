@@ -22,27 +22,32 @@ def read_tum_by_hand(path):
 
 @pytest.fixture(scope="module")
 def replay(sena_log, tmp_path_factory):
+    """replay.*: navmap_replay as it is (loops closed); tracked.*: with --no-close-loops."""
     out = tmp_path_factory.mktemp("replay")
-    done = subprocess.run([str(REPLAY_TOOL), sena_log, "--trajectory", str(out / "replay.tum"),
-                           "--map", str(out / "replay.json"), "--no-progress"],
-                          capture_output=True, text=True)
-    assert done.returncode == 0, done.stdout + done.stderr
+    for name, flags in (("replay", []), ("tracked", ["--no-close-loops"])):
+        done = subprocess.run([str(REPLAY_TOOL), sena_log,
+                               "--trajectory", str(out / (name + ".tum")),
+                               "--map", str(out / (name + ".json")), "--no-progress"] + flags,
+                              capture_output=True, text=True)
+        assert done.returncode == 0, done.stdout + done.stderr
     return out
 
 
 @pytest.fixture(scope="module")
 def mapped(sena_log):
     mapper = navmap.IncrementalMapper()
+    closer = navmap.LoopCloser()
     steps, stamps = [], []
     for scan in navmap.open_log(sena_log):
         steps.append(mapper.process(scan))
+        closer.add(scan, steps[-1].T_map_robot)
         stamps.append(scan.stamp_s)
-    return mapper, steps, stamps
+    return mapper, steps, stamps, closer
 
 
 def test_trajectory_equals_navmap_replay(replay, mapped):
-    _, steps, stamps = mapped
-    expected = read_tum_by_hand(replay / "replay.tum")
+    _, steps, stamps, _ = mapped
+    expected = read_tum_by_hand(replay / "tracked.tum")
     assert expected.shape == (225, 4) and len(steps) == 225
     got = np.array([(t, s.T_map_robot.x, s.T_map_robot.y, s.T_map_robot.theta)
                     for t, s in zip(stamps, steps)])
@@ -51,19 +56,43 @@ def test_trajectory_equals_navmap_replay(replay, mapped):
     dtheta = np.angle(np.exp(1j * (got[:, 3] - expected[:, 3])))
     assert np.max(np.abs(dtheta)) <= 1e-9
     # and written by the same writer, the files are the same bytes
-    np.testing.assert_allclose(navmap.read_tum(str(replay / "replay.tum")), expected, atol=1e-12)
+    np.testing.assert_allclose(navmap.read_tum(str(replay / "tracked.tum")), expected, atol=1e-12)
 
 
 def test_written_trajectory_and_map_are_navmap_replays(replay, mapped, tmp_path):
-    mapper, steps, stamps = mapped
+    mapper, steps, stamps, _ = mapped
     navmap.write_tum(str(tmp_path / "py.tum"), [(t, s.T_map_robot) for t, s in zip(stamps, steps)])
-    assert (tmp_path / "py.tum").read_bytes() == (replay / "replay.tum").read_bytes()
+    assert (tmp_path / "py.tum").read_bytes() == (replay / "tracked.tum").read_bytes()
     mapper.map.save(str(tmp_path / "py.json"))
-    assert (tmp_path / "py.json").read_bytes() == (replay / "replay.json").read_bytes()
+    assert (tmp_path / "py.json").read_bytes() == (replay / "tracked.json").read_bytes()
+
+
+def test_loop_closure_is_navmap_replays(replay, mapped, tmp_path):
+    _, steps, stamps, closer = mapped
+    assert len(closer) == len(steps)
+    poses, stats = closer.close()
+    assert stats.loops > 0 and stats.candidates >= stats.loops and stats.queries > 0
+    assert stats.solves >= 1 and stats.unkept_scans == 0
+    navmap.write_tum(str(tmp_path / "closed.tum"), list(zip(stamps, poses)))
+    assert (tmp_path / "closed.tum").read_bytes() == (replay / "replay.tum").read_bytes()
+    closer.rebuild_map(poses).save(str(tmp_path / "closed.json"))
+    assert (tmp_path / "closed.json").read_bytes() == (replay / "replay.json").read_bytes()
+    # the loops moved the trajectory
+    moved = max(math.hypot(p.x - s.T_map_robot.x, p.y - s.T_map_robot.y)
+                for p, s in zip(poses, steps))
+    assert moved > 0.01
+
+
+def test_loop_closure_params():
+    assert navmap.LoopClosureParams().min_travel_m == 10.0
+    with pytest.raises(ValueError, match="min_travel_m"):
+        navmap.LoopCloser(min_travel_m=0.0)
+    with pytest.raises(TypeError):
+        navmap.LoopCloser(no_such_field=1.0)
 
 
 def test_step_results(mapped):
-    mapper, steps, _ = mapped
+    mapper, steps, _, _ = mapped
     assert mapper.scans == 225
     assert steps[0].prediction == "first-scan" and not steps[0].match.usable
     matched = sum(s.match.usable for s in steps)

@@ -1,9 +1,12 @@
 #pragma once
 // Private to src/matching: what the incremental mapper's two units (incremental_mapper.cpp, the
-// step; mapper_search.cpp, its correlative searches) share.
+// step; mapper_search.cpp, its correlative searches) and the loop closure (loop_closure.cpp)
+// share.
 
 #include <chrono>
+#include <vector>
 
+#include "navmap/matching/correlative_search.hpp"
 #include "navmap/matching/incremental_mapper.hpp"
 
 namespace navmap::detail {
@@ -28,5 +31,13 @@ class ScopedTimer {
 inline bool FromOdometry(Prediction p) {
   return p == Prediction::kOdometry || p == Prediction::kOdometryStep;
 }
+
+/// The correlative search of `scan` (its valid beams' points, SearchPoints of them) over
+/// `window` around `centre` (the map-frame sensor pose), on a raster of the map's points within
+/// reach: the best pose, or none when no pose scores params.min_score (mapper_search.cpp).
+std::vector<ScoredPose> SearchMap(const NavMap& map, const Scan& scan, const Pose2& centre,
+                                  const SearchWindow& window,
+                                  const CorrelativeSearchParams& params,
+                                  SearchStats* stats = nullptr);
 
 }  // namespace navmap::detail

@@ -49,6 +49,21 @@ std::vector<Eigen::Vector2d> ValidPoints(const Scan& scan) {
 
 }  // namespace
 
+std::vector<ScoredPose> detail::SearchMap(const NavMap& map, const Scan& scan,
+                                          const Pose2& centre, const SearchWindow& window,
+                                          const CorrelativeSearchParams& p, SearchStats* stats) {
+  const std::vector<Eigen::Vector2d> points = SearchPoints(ValidPoints(scan), p);
+  const Eigen::AlignedBox2d region = SearchRegion(points, centre, window);
+  std::vector<Eigen::Vector2d> map_points;
+  if (!region.isEmpty()) {
+    map.PointsNear(region.center(), 0.5 * region.diagonal().norm() + 3.0 * p.sigma_m,
+                   map_points);
+  }
+  const LikelihoodRaster raster(map_points, region, p.resolution_m, p.sigma_m,
+                                p.max_cells_per_side, SearchLevels(window, p.resolution_m));
+  return SearchPoses(raster, points, centre, window, p, 1, stats);
+}
+
 // Whether the prediction needs the wide search: not from the odometry (constant velocity, a
 // jump), after an unusable match, with a match from it that is unusable or weak, or with an
 // uncertainty whose window_sigmas at the scan's RMS range exceed the first gate (a large step).
@@ -84,16 +99,7 @@ bool IncrementalMapper::SearchAndMatch(const Scan& scan, const PosePrior& prior,
   std::vector<ScoredPose> best;
   {
     const ScopedTimer timer(step.t_search_ms);
-    const std::vector<Eigen::Vector2d> points = SearchPoints(ValidPoints(scan), p);
-    const Eigen::AlignedBox2d region = SearchRegion(points, prior.T_map_sensor, window);
-    std::vector<Eigen::Vector2d> map_points;
-    if (!region.isEmpty()) {
-      map_.PointsNear(region.center(), 0.5 * region.diagonal().norm() + 3.0 * p.sigma_m,
-                      map_points);
-    }
-    const LikelihoodRaster raster(map_points, region, p.resolution_m, p.sigma_m,
-                                  p.max_cells_per_side, SearchLevels(window, p.resolution_m));
-    best = SearchPoses(raster, points, prior.T_map_sensor, window, p, 1, &search.stats);
+    best = detail::SearchMap(map_, scan, prior.T_map_sensor, window, p, &search.stats);
   }
   if (best.empty()) return false;
   search.score = best.front().score;

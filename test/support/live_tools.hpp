@@ -147,7 +147,8 @@ inline navmap::eval::Trajectory RunReplay(bool odometry, const std::string& args
   const std::string tum =
       Dir() + (odometry ? "replay_odometry" : "replay") + (args.empty() ? "" : "_args") + ".tum";
   const std::string cmd = "timeout 120 " NAVMAP_REPLAY_BIN " " + kLog +
-                          (odometry ? "" : " --no-odometry") + " " + args + SanitizerArgs() +
+                          (odometry ? "" : " --no-odometry") + " --no-close-loops " + args +
+                          SanitizerArgs() +
                           " --no-progress --trajectory " + tum + " > /dev/null 2>&1";
   EXPECT_EQ(Exit(std::system(cmd.c_str())), 0);
   return navmap::eval::ReadTum(tum);

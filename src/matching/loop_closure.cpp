@@ -1,0 +1,238 @@
+// Loop closure over a replayed trajectory (loop_closure.hpp).
+
+#include "navmap/matching/loop_closure.hpp"
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "mapper_internal.hpp"
+#include "navmap/matching/correlative_search.hpp"
+
+namespace navmap {
+
+namespace {
+
+template <typename T>
+T WrapAngle(const T& a) {
+  using std::floor;
+  const T two_pi = T(2.0 * kPi);
+  return a - two_pi * floor((a + T(kPi)) / two_pi);
+}
+
+/// The residual of an edge a -> b against its measurement Z_a_b, in sigmas: b's position in
+/// a's frame, and the turn from a to b.
+struct EdgeCost {
+  EdgeCost(const Pose2& z, const Eigen::Vector3d& sigma)
+      : z_(z), inv_sigma_(sigma.cwiseInverse()) {}
+
+  template <typename T>
+  bool operator()(const T* a, const T* b, T* r) const {
+    using std::cos;
+    using std::sin;
+    const T c = cos(a[2]), s = sin(a[2]);
+    const T dx = b[0] - a[0], dy = b[1] - a[1];
+    r[0] = (c * dx + s * dy - T(z_.x())) * T(inv_sigma_.x());
+    r[1] = (-s * dx + c * dy - T(z_.y())) * T(inv_sigma_.y());
+    r[2] = WrapAngle(b[2] - a[2] - T(z_.theta())) * T(inv_sigma_.z());
+    return true;
+  }
+
+  Pose2 z_;
+  Eigen::Vector3d inv_sigma_;
+};
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+const MapperParams& Checked(const MapperParams& mapper, const LoopClosureParams& params) {
+  std::vector<Violation> v = mapper.Validate();
+  std::vector<Violation> w = params.Validate();
+  v.insert(v.end(), w.begin(), w.end());
+  ThrowIfInvalid(std::move(v));
+  return mapper;
+}
+
+}  // namespace
+
+LoopCloser::LoopCloser(const MapperParams& mapper, const LoopClosureParams& params)
+    : mapper_(Checked(mapper, params)),
+      params_(params),
+      segmenter_(mapper.segmenter),
+      correlator_(mapper.correlator) {}
+
+void LoopCloser::Add(const Scan& scan, const Pose2& T_map_robot) {
+  const double step =
+      poses_.empty() ? 0.0 : (T_map_robot.translation() - poses_.back().translation()).norm();
+  travel_.push_back(travel_.empty() ? 0.0 : travel_.back() + step);
+  poses_.push_back(T_map_robot);
+  if (kept_beams_ + scan.size() > params_.max_kept_beams) {
+    scans_.emplace_back();
+    segments_.emplace_back();
+    kept_.push_back(false);
+    ++unkept_;
+    return;
+  }
+  kept_.push_back(true);
+  kept_beams_ += scan.size();
+  scans_.push_back(scan);
+  segments_.push_back(segmenter_.Run(scan).segments);
+}
+
+// The earlier scan nearest to scan i (a metre of distance as bad as a radian of turn) among
+// those at least min_travel_m of path back, facing within 90 degrees, and within the window:
+// max_distance_m plus window_per_m of the path since the last loop (or since that scan, if
+// less), at most max_window_m. -1 when there is none; `window_m` is the chosen one's window.
+int LoopCloser::Candidate(int i, const std::vector<Pose2>& est, double since_loop_m,
+                          double& window_m) const {
+  const LoopClosureParams& p = params_;
+  int best = -1;
+  double best_cost = std::numeric_limits<double>::infinity();
+  for (int j = 0; j < i && travel_[i] - travel_[j] >= p.min_travel_m; ++j) {
+    if (!kept_[j]) continue;
+    const double d = (est[i].translation() - est[j].translation()).norm();
+    const double turn = std::abs(WrapAngle(est[i].theta() - est[j].theta()));
+    const double drift = p.window_per_m * std::min(travel_[i] - travel_[j], since_loop_m);
+    const double window = std::min(p.max_window_m, p.max_distance_m + drift);
+    if (d > window || turn > 0.5 * kPi) continue;
+    if (d + turn < best_cost) {
+      best_cost = d + turn;
+      best = j;
+      window_m = window;
+    }
+  }
+  return best;
+}
+
+// The scans within submap_travel_m of path around scan j, at their corrected poses, that lie at
+// least min_travel_m of path before scan i.
+NavMap LoopCloser::Submap(int j, int i, const std::vector<Pose2>& est) const {
+  const LoopClosureParams& p = params_;
+  NavMap submap(mapper_.map);
+  const auto insert = [&](int k) {
+    if (kept_[k]) submap.Insert(segments_[k], scans_[k], est[k] * scans_[k].T_robot_sensor);
+  };
+  for (int k = j; k >= 0 && travel_[j] - travel_[k] <= p.submap_travel_m; --k) insert(k);
+  for (int k = j + 1; k < i && travel_[k] - travel_[j] <= p.submap_travel_m &&
+                      travel_[i] - travel_[k] >= p.min_travel_m;
+       ++k) {
+    insert(k);
+  }
+  return submap;
+}
+
+// Scan i against the submap of scan j: the correlative search over `window_m` (and
+// max_heading_rad) around i's corrected pose seeds the correlator's match, without a prior. A
+// match that converged (every direction observed) with min_inlier_fraction of the scan's points
+// is the loop edge j -> i.
+bool LoopCloser::MatchLoop(int j, int i, const std::vector<Pose2>& est, double window_m,
+                           Edge& edge) const {
+  const LoopClosureParams& p = params_;
+  const CorrelativeSearchParams& sp = mapper_.search;
+  const Scan& scan = scans_[i];
+  const NavMap submap = Submap(j, i, est);
+  const Pose2 centre = est[i] * scan.T_robot_sensor;
+  const std::vector<ScoredPose> seeds =
+      detail::SearchMap(submap, scan, centre, {window_m, p.max_heading_rad}, sp);
+  if (seeds.empty()) return false;
+  PosePrior prior;
+  prior.T_map_sensor = centre;
+  prior.covariance =
+      Eigen::Vector3d(window_m * window_m, window_m * window_m,
+                      p.max_heading_rad * p.max_heading_rad).asDiagonal();
+  const MatchResult m = correlator_.MatchFrom(submap, scan, segments_[i], prior,
+                                              seeds.front().T_map_sensor, false);
+  if (m.status != MatchStatus::kConverged || m.inlier_fraction() < p.min_inlier_fraction) {
+    return false;
+  }
+  const Pose2 T_map_robot = m.T_map_sensor * scan.T_robot_sensor.Inverse();
+  edge = {j, i, est[j].Between(T_map_robot),
+          Eigen::Vector3d(p.loop_sigma_m, p.loop_sigma_m, p.loop_sigma_rad), true};
+  return true;
+}
+
+// The graph of scans 0..last: every edge between them, scan 0 fixed, a Cauchy loss on the loop
+// edges (one sigma its scale), so that a wrong loop that the others contradict weighs little.
+void LoopCloser::Solve(int last, const std::vector<Edge>& edges, std::vector<Pose2>& est,
+                       LoopClosureStats& st) const {
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<std::array<double, 3>> x(static_cast<std::size_t>(last) + 1);
+  for (int k = 0; k <= last; ++k) x[k] = {est[k].x(), est[k].y(), est[k].theta()};
+  ceres::Problem problem;
+  for (const Edge& e : edges) {
+    if (e.b > last) continue;
+    auto* cost = new ceres::AutoDiffCostFunction<EdgeCost, 3, 3, 3>(new EdgeCost(e.Z_a_b, e.sigma));
+    problem.AddResidualBlock(cost, e.loop ? new ceres::CauchyLoss(1.0) : nullptr, x[e.a].data(),
+                             x[e.b].data());
+  }
+  if (problem.HasParameterBlock(x[0].data())) problem.SetParameterBlockConstant(x[0].data());
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  options.max_num_iterations = 50;
+  options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  for (int k = 0; k <= last; ++k) est[k] = Pose2(x[k][0], x[k][1], WrapAngle(x[k][2]));
+  ++st.solves;
+  st.t_solve_s += Seconds(start);
+}
+
+// Scan by scan: the pose follows the previous corrected one by the mapper's step; every
+// query_spacing_m of path the scan looks for a loop; a loop that disagrees with the poses so far
+// by more than its sigma solves the graph up to that scan. The whole graph is solved at the end.
+std::vector<Pose2> LoopCloser::Close(LoopClosureStats* stats) const {
+  const LoopClosureParams& p = params_;
+  LoopClosureStats st;
+  const int n = static_cast<int>(poses_.size());
+  std::vector<Edge> edges;
+  for (int k = 1; k < n; ++k) {
+    const Pose2 z = poses_[k - 1].Between(poses_[k]);
+    const double d = z.translation().norm();
+    const double s_xy = p.step_sigma_m + p.step_sigma_per_m * d;
+    const double s_th = p.step_sigma_rad + p.step_sigma_rad_per_m * d;
+    edges.push_back({k - 1, k, z, Eigen::Vector3d(s_xy, s_xy, s_th), false});
+  }
+  std::vector<Pose2> est = poses_;
+  double last_query = -std::numeric_limits<double>::infinity(), last_loop = 0.0;
+  for (int i = 1; i < n; ++i) {
+    est[i] = est[i - 1] * edges[static_cast<std::size_t>(i - 1)].Z_a_b;
+    if (!kept_[i] || travel_[i] - last_query < p.query_spacing_m) continue;
+    last_query = travel_[i];
+    ++st.queries;
+    double window_m = 0.0;
+    const int j = Candidate(i, est, travel_[i] - last_loop, window_m);
+    if (j < 0) continue;
+    ++st.candidates;
+    const auto start = std::chrono::steady_clock::now();
+    Edge loop;
+    const bool found = MatchLoop(j, i, est, window_m, loop);
+    st.t_search_s += Seconds(start);
+    if (!found) continue;
+    edges.push_back(loop);
+    ++st.loops;
+    last_loop = travel_[i];
+    const Pose2 err = loop.Z_a_b.Between(est[j].Between(est[i]));
+    if (err.translation().norm() > p.loop_sigma_m || std::abs(err.theta()) > p.loop_sigma_rad) {
+      Solve(i, edges, est, st);
+    }
+  }
+  if (st.loops > 0) Solve(n - 1, edges, est, st);
+  st.unkept_scans = unkept_;
+  if (stats) *stats = st;
+  return est;
+}
+
+NavMap LoopCloser::RebuildMap(const std::vector<Pose2>& poses) const {
+  NavMap map(mapper_.map);
+  for (std::size_t k = 0; k < scans_.size() && k < poses.size(); ++k) {
+    if (kept_[k]) map.Insert(segments_[k], scans_[k], poses[k] * scans_[k].T_robot_sensor);
+  }
+  return map;
+}
+
+}  // namespace navmap

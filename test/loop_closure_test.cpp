@@ -1,0 +1,165 @@
+/// @file
+/// Loop closure (loop_closure.hpp) on simulated scans with exact truth: two laps of a loop in
+/// the room with boxes, given poses that drift in heading as a mapper's do. The closure brings
+/// the second lap back onto the first and the map together; a drive that never comes back, and
+/// scans it may not keep, leave the poses as they were.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "navmap/error.hpp"
+#include "navmap/matching/loop_closure.hpp"
+#include "navmap/sim/simulator.hpp"
+#include "navmap/sim/world.hpp"
+
+namespace navmap {
+namespace {
+
+/// A drive with its true poses and simulated scans.
+struct Drive {
+  std::vector<Pose2> truth;
+  std::vector<Scan> scans;
+};
+
+/// `sides` sides of the rectangle (4.5, 1.5) - (8.5, 4.5) in the room with boxes (4 per lap of
+/// 14 m), counter-clockwise: 0.2 m per scan along the sides, turns of pi/10 per scan on the spot
+/// at the corners.
+Drive Laps(int sides) {
+  static const sim::World world = sim::RoomWithBoxesWorld();
+  static const sim::Simulator simulator(sim::HokuyoUtm30lx());
+  Drive d;
+  Pose2 T(4.5, 1.5, 0.0);
+  d.truth.push_back(T);
+  for (int side = 0; side < sides; ++side) {
+    const int steps = side % 2 == 0 ? 20 : 15;  // 4 m and 3 m
+    for (int k = 0; k < steps; ++k) d.truth.push_back(T = T * Pose2(0.2, 0.0, 0.0));
+    for (int k = 0; k < 5; ++k) d.truth.push_back(T = T * Pose2(0.0, 0.0, kPi / 10.0));
+  }
+  for (std::size_t k = 0; k < d.truth.size(); ++k) {
+    d.scans.push_back(simulator.Simulate(world, d.truth[k], 900 + k).scan);
+    d.scans.back().stamp_s = 0.1 * static_cast<double>(k);
+  }
+  return d;
+}
+
+/// The truth with every step turned `drift_rad` more, as a mapper's heading drifts.
+std::vector<Pose2> Drifted(const std::vector<Pose2>& truth, double drift_rad) {
+  std::vector<Pose2> out{truth.front()};
+  for (std::size_t k = 1; k < truth.size(); ++k) {
+    out.push_back(out.back() * truth[k - 1].Between(truth[k]) * Pose2(0.0, 0.0, drift_rad));
+  }
+  return out;
+}
+
+double MaxError(const std::vector<Pose2>& poses, const std::vector<Pose2>& truth) {
+  double worst = 0.0;
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    worst = std::max(worst, (poses[k].translation() - truth[k].translation()).norm());
+  }
+  return worst;
+}
+
+double MaxHeadingError(const std::vector<Pose2>& poses, const std::vector<Pose2>& truth) {
+  double worst = 0.0;
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    worst = std::max(worst, std::abs(WrapAngle(poses[k].theta() - truth[k].theta())));
+  }
+  return worst;
+}
+
+LoopCloser CloserOf(const Drive& d, const std::vector<Pose2>& poses,
+                    const LoopClosureParams& params = {}) {
+  LoopCloser closer(MapperParams{}, params);
+  for (std::size_t k = 0; k < poses.size(); ++k) closer.Add(d.scans[k], poses[k]);
+  return closer;
+}
+
+TEST(LoopClosure, TwoLapsOfADriftingTrajectoryCloseOntoTheTruth) {
+  const Drive d = Laps(8);
+  const std::vector<Pose2> drifted = Drifted(d.truth, 0.002);  // 0.57 deg per metre
+  ASSERT_GT(MaxError(drifted, d.truth), 0.8);
+  const LoopCloser closer = CloserOf(d, drifted);
+  ASSERT_EQ(closer.size(), d.truth.size());
+  LoopClosureStats stats;
+  const std::vector<Pose2> closed = closer.Close(&stats);
+  ASSERT_EQ(closed.size(), d.truth.size());
+  EXPECT_GT(stats.loops, 5);
+  EXPECT_GE(stats.candidates, stats.loops);
+  EXPECT_GE(stats.queries, stats.candidates);
+  EXPECT_GE(stats.solves, 1);
+  EXPECT_EQ(stats.unkept_scans, 0);
+  EXPECT_LT(MaxError(closed, d.truth), 0.15);
+  // Heading too: 0.38 rad of drift at the end, within 3 degrees everywhere once closed.
+  EXPECT_GT(MaxHeadingError(drifted, d.truth), 0.35);
+  EXPECT_LT(MaxHeadingError(closed, d.truth), 0.05);
+  // The map at the corrected poses has the room's walls once, not twice.
+  EXPECT_LT(closer.RebuildMap(closed).segments().size(),
+            closer.RebuildMap(drifted).segments().size());
+}
+
+TEST(LoopClosure, ExactPosesStayWhereTheyAre) {
+  const Drive d = Laps(8);
+  const LoopCloser closer = CloserOf(d, d.truth);
+  LoopClosureStats stats;
+  const std::vector<Pose2> closed = closer.Close(&stats);
+  EXPECT_GT(stats.loops, 5);
+  EXPECT_LT(MaxError(closed, d.truth), 0.03);
+}
+
+TEST(LoopClosure, ADriveThatNeverComesBackKeepsItsPoses) {
+  const Drive d = Laps(2);  // 7 m: less than min_travel_m
+  const std::vector<Pose2> drifted = Drifted(d.truth, 0.002);
+  LoopClosureStats stats;
+  const std::vector<Pose2> closed = CloserOf(d, drifted).Close(&stats);
+  EXPECT_EQ(stats.loops, 0);
+  EXPECT_EQ(stats.candidates, 0);
+  EXPECT_EQ(stats.solves, 0);
+  ASSERT_EQ(closed.size(), drifted.size());
+  EXPECT_LT(MaxError(closed, drifted), 1e-9);
+}
+
+TEST(LoopClosure, ScansPastTheBeamBoundAreNodesOnly) {
+  const Drive d = Laps(8);
+  const std::vector<Pose2> drifted = Drifted(d.truth, 0.002);
+  LoopClosureParams none;
+  none.max_kept_beams = 0;
+  LoopClosureStats stats;
+  const std::vector<Pose2> closed = CloserOf(d, drifted, none).Close(&stats);
+  EXPECT_EQ(stats.unkept_scans, static_cast<long>(d.truth.size()));
+  EXPECT_EQ(stats.queries, 0);
+  EXPECT_EQ(stats.loops, 0);
+  EXPECT_LT(MaxError(closed, drifted), 1e-9);
+  // Room for the first lap only: the second lap finds nothing to close on among the kept
+  // scans but its own, so only a part of it is kept.
+  LoopClosureParams first_lap;
+  first_lap.max_kept_beams = 70 * d.scans.front().size();
+  const std::vector<Pose2> part = CloserOf(d, drifted, first_lap).Close(&stats);
+  EXPECT_EQ(stats.unkept_scans, static_cast<long>(d.truth.size()) - 70);
+  EXPECT_EQ(stats.loops, 0);
+  EXPECT_LT(MaxError(part, drifted), 1e-9);
+}
+
+TEST(LoopClosure, ParametersAreChecked) {
+  LoopClosureParams p;
+  p.min_travel_m = 0.0;
+  p.max_window_m = 1.0;  // below max_distance_m
+  try {
+    const LoopCloser closer(MapperParams{}, p);
+    FAIL() << "no throw";
+  } catch (const InvalidArgument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("min_travel_m"), std::string::npos) << what;
+    EXPECT_NE(what.find("max_window_m"), std::string::npos) << what;
+  }
+  MapperParams bad;
+  bad.retry_below_fraction = 2.0;
+  EXPECT_THROW(LoopCloser(bad, LoopClosureParams{}), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace navmap
