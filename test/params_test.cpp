@@ -22,6 +22,7 @@
 #include "navmap/live/live_tracker.hpp"
 #include "navmap/live/lms2xx.hpp"
 #include "navmap/matching/incremental_mapper.hpp"
+#include "navmap/matching/loop_closure.hpp"
 #include "navmap/params/config.hpp"
 #include "navmap/sim/simulator.hpp"
 
@@ -432,6 +433,16 @@ TEST(ConfigDocs, ParametersMdListsEveryKeyAsTheTablesSay) {
   keys.Add("", p);
   const std::string table = keys.Markdown();
   EXPECT_EQ(DocSection("the parameter tables"), table)
+      << "docs/parameters.md is out of date; the table between the markers should be:\n"
+      << table;
+}
+
+TEST(ConfigDocs, ParametersMdListsTheLoopClosureKeys) {
+  LoopClosureParams p;
+  ConfigKeys keys;
+  keys.Add("loops.", p);
+  const std::string table = keys.Markdown();
+  EXPECT_EQ(DocSection("the loop closure's keys"), table)
       << "docs/parameters.md is out of date; the table between the markers should be:\n"
       << table;
 }

@@ -140,7 +140,12 @@ int Replay(const Options& opt) {
     for (std::size_t k = 0; out.tum && k < out.stamps.size(); ++k) {
       out.tum->Write(out.stamps[k], out.trajectory[k]);
     }
-    if (stats.loops->loops > 0) corrected = out.closer->RebuildMap(out.trajectory);
+    if (stats.loops->loops > 0) {
+      const auto rebuild = std::chrono::steady_clock::now();
+      corrected = out.closer->RebuildMap(out.trajectory);
+      stats.rebuild_s =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - rebuild).count();
+    }
   }
   if (out.tum) out.tum->Close();
   const navmap::NavMap& map = corrected ? *corrected : mapper.map();

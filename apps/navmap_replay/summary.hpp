@@ -34,6 +34,7 @@ struct ReplayStats {
   long widened = 0;               ///< scans searched over the largest heading window too
   long widened_kept = 0;          ///< of them, scans whose kept match that search seeded
   std::optional<navmap::LoopClosureStats> loops;  ///< what loop closure did (none: off)
+  double rebuild_s = 0.0;  ///< rebuilding the map at the corrected poses [s]
 
   void Add(const navmap::StepResult& s) {
     ++scans;
@@ -96,9 +97,13 @@ inline void PrintLoops(FILE* f, const ReplayStats& s) {
   std::fprintf(f,
                "loop closure: %ld scans looked for a loop, %ld had an earlier scan near enough, "
                "%ld loops found; the pose graph solved %ld times; %.2f s matching, %.2f s "
-               "solving%s\n",
-               l.queries, l.candidates, l.loops, l.solves, l.t_search_s, l.t_solve_s,
-               l.loops > 0 ? "; the trajectory and the map are the corrected ones" : "");
+               "solving",
+               l.queries, l.candidates, l.loops, l.solves, l.t_search_s, l.t_solve_s);
+  if (l.loops > 0) {
+    std::fprintf(f, ", %.2f s rebuilding the map; the trajectory and the map are the corrected ones",
+                 s.rebuild_s);
+  }
+  std::fprintf(f, "\n");
   if (l.unkept_scans > 0) {
     std::fprintf(f,
                  "  %ld scans past loops.max_kept_beams were not kept: their poses follow the "
@@ -160,7 +165,8 @@ inline std::string LoopsJson(const ReplayStats& s) {
          ", \"loops\": " + n(l.loops) + ", \"solves\": " + n(l.solves) +
          ", \"unkept_scans\": " + n(l.unkept_scans) +
          ", \"search_s\": " + navmap_apps::JsonNumber(l.t_search_s) +
-         ", \"solve_s\": " + navmap_apps::JsonNumber(l.t_solve_s) + "}";
+         ", \"solve_s\": " + navmap_apps::JsonNumber(l.t_solve_s) +
+         ", \"rebuild_s\": " + navmap_apps::JsonNumber(s.rebuild_s) + "}";
 }
 
 /// The summary as one JSON object (--summary-json): the same facts as PrintSummary, for scripts.
