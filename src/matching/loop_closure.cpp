@@ -85,12 +85,18 @@ void LoopCloser::Add(const Scan& scan, const Pose2& T_map_robot) {
 }
 
 // The earlier scan nearest to scan i (a metre of distance as bad as a radian of turn) among
-// those at least min_travel_m of path back, facing within 90 degrees, and within the window:
+// those at least min_travel_m of path back, facing within the turn at which the two fields of
+// view still overlap by a quarter turn (90 degrees for a 180-degree scanner, any turn from 270
+// degrees on), and within the window:
 // max_distance_m plus window_per_m of the path since the last loop (or since that scan, if
 // less), at most max_window_m. -1 when there is none; `window_m` is the chosen one's window.
 int LoopCloser::Candidate(int i, const std::vector<Pose2>& est, double since_loop_m,
                           double& window_m) const {
   const LoopClosureParams& p = params_;
+  const Scan& scan = scans_[i];
+  const double fov =
+      scan.size() > 1 ? std::abs(scan.angles_rad.back() - scan.angles_rad.front()) : 0.0;
+  const double max_turn = std::clamp(fov - 0.5 * kPi, 0.0, kPi);
   int best = -1;
   double best_cost = std::numeric_limits<double>::infinity();
   for (int j = 0; j < i && travel_[i] - travel_[j] >= p.min_travel_m; ++j) {
@@ -99,7 +105,7 @@ int LoopCloser::Candidate(int i, const std::vector<Pose2>& est, double since_loo
     const double turn = std::abs(WrapAngle(est[i].theta() - est[j].theta()));
     const double drift = p.window_per_m * std::min(travel_[i] - travel_[j], since_loop_m);
     const double window = std::min(p.max_window_m, p.max_distance_m + drift);
-    if (d > window || turn > 0.5 * kPi) continue;
+    if (d > window || turn > max_turn) continue;
     if (d + turn < best_cost) {
       best_cost = d + turn;
       best = j;
