@@ -49,6 +49,38 @@ void WriteBoxLog(const std::string& path, Range&& range, Stamp&& stamp) {
 
 TEST(LiveTools, ColaAEqualsReplay) { ExpectSameAsReplay("--fast", "", "live_cola_a"); }
 
+// --close-loops: at exit, the loops closed over the tracked scans give the corrected poses
+// that navmap_replay writes by default, while --trajectory keeps the poses as tracked.
+TEST(LiveTools, LoopsClosedAtExitGiveTheReplaysCorrectedPoses) {
+  Emulator emu("--fast --odometry-port 0");
+  ASSERT_FALSE(emu.port.empty()) << "the emulator did not start";
+  const std::string tracked_tum = Dir() + "live_loops_tracked.tum";
+  const std::string closed_tum = Dir() + "live_loops_closed.tum";
+  const std::string json = Dir() + "live_loops.json";
+  ASSERT_EQ(RunLive(emu, "--close-loops --closed-trajectory " + closed_tum + " --trajectory " +
+                             tracked_tum + " --summary-json " + json,
+                    "live_loops"),
+            0);
+  const std::string out = ReadFile(Dir() + "live_loops.out");
+  const std::string replay_tum = Dir() + "replay_loops.tum";
+  ASSERT_EQ(Exit(std::system(("timeout 120 " NAVMAP_REPLAY_BIN " " + kLog + SanitizerArgs() +
+                              " --no-progress --trajectory " + replay_tum + " > /dev/null 2>&1")
+                                 .c_str())),
+            0);
+  const navmap::eval::Trajectory replay = navmap::eval::ReadTum(replay_tum);
+  const navmap::eval::Trajectory closed = navmap::eval::ReadTum(closed_tum);
+  const navmap::eval::Trajectory tracked = navmap::eval::ReadTum(tracked_tum);
+  ASSERT_EQ(closed.size(), replay.size()) << out;
+  ASSERT_EQ(tracked.size(), replay.size()) << out;
+  EXPECT_LT(MaxDistance(tracked, ReplayWithOdometry()), 0.02) << out;
+  // The loops moved the poses (by 16 mm at most on this log), to the replay's.
+  EXPECT_GT(MaxDistance(closed, tracked), 0.008) << out;
+  EXPECT_LT(MaxDistance(closed, replay), 0.5 * MaxDistance(tracked, replay)) << out;
+  EXPECT_NE(out.find("loops found; the pose graph solved"), std::string::npos) << out;
+  const std::string summary = ReadFile(json);
+  EXPECT_NE(summary.find("\"loops\": {\"queries\": "), std::string::npos) << summary;
+}
+
 TEST(LiveTools, ColaBEqualsReplay) {
   ExpectSameAsReplay("--fast --protocol cola-b", "--protocol cola-b", "live_cola_b");
 }

@@ -25,6 +25,7 @@
 
 #include "common/clock.hpp"
 #include "common/json.hpp"
+#include "common/loops.hpp"
 #include "common/tool_main.hpp"
 #include "navmap/eval/trajectory.hpp"
 #include "navmap/geometry/angles.hpp"
@@ -74,6 +75,10 @@ class Session {
         holding_(estimating_noise_ && opt.infer_scans > 1),
         start_(Clock::now()) {
     if (!opt.trajectory.empty()) tum_ = std::make_unique<navmap::eval::TumWriter>(opt.trajectory);
+    if (!opt.closed_trajectory.empty())
+      closed_tum_ = std::make_unique<navmap::eval::TumWriter>(opt.closed_trajectory);
+    if (opt.loops.enabled)
+      closer_ = std::make_unique<navmap::LoopCloser>(opt.tracker.mapper, opt.loops);
     if (!opt.summary_json.empty()) summary_json_.emplace(opt.summary_json);
     live::StreamClientParams sp;
     sp.endpoint = opt.scanner;
@@ -403,6 +408,10 @@ class Session {
       CheckClocks(scan.stamp_s);
     }
     if (tum_) tum_->Write(scan.stamp_s, step.step.T_map_robot);
+    if (closer_) {
+      closer_->Add(scan, step.step.T_map_robot);
+      stamps_.push_back(scan.stamp_s);
+    }
     if (step.step.match.status == navmap::MatchStatus::kNoSurface) ++no_surface_;
     tracked_now_ = true;
   }
@@ -472,11 +481,24 @@ class Session {
 
   void WriteOutputs() {
     if (tum_) tum_->Close();
-    if (!opt_.map_json.empty()) navmap::SaveMap(tracker_.mapper().map(), opt_.map_json);
+    const navmap::NavMap* map = &tracker_.mapper().map();
+    const std::vector<navmap::Pose2>* poses = &trajectory_;
+    if (closer_) {
+      if (closer_->size() > 0 && opt_.status != 0)
+        std::fprintf(stderr, "closing the loops over %zu scans\n", closer_->size());
+      loops_ = navmap_apps::CloseLoops(*closer_);
+      for (std::size_t k = 0; closed_tum_ && k < stamps_.size(); ++k) {
+        closed_tum_->Write(stamps_[k], loops_->poses[k]);
+      }
+      if (closed_tum_) closed_tum_->Close();
+      if (loops_->map) map = &*loops_->map;
+      poses = &loops_->poses;
+    }
+    if (!opt_.map_json.empty()) navmap::SaveMap(*map, opt_.map_json);
     if (!opt_.svg.empty()) {
       navmap::MapSvgOptions svg;
       svg.caption = "navmap_live";
-      navmap::SaveMapSvg(tracker_.mapper().map(), opt_.svg, trajectory_, odometry_path_, svg);
+      navmap::SaveMapSvg(*map, opt_.svg, *poses, odometry_path_, svg);
     }
   }
 
@@ -484,8 +506,11 @@ class Session {
     PrintScannerSummary();
     PrintOdometryAndClock();
     std::printf("  prediction: %s\n", tracker_.prediction_source());
+    std::printf("  ");
+    navmap_apps::PrintLoops(stdout, loops_, "--close-loops closes them at exit");
     PrintSkipped();
-    for (const std::string* f : {&opt_.trajectory, &opt_.map_json, &opt_.svg, &opt_.summary_json}) {
+    for (const std::string* f : {&opt_.trajectory, &opt_.closed_trajectory, &opt_.map_json,
+                                 &opt_.svg, &opt_.summary_json}) {
       if (!f->empty()) std::printf("wrote %s\n", f->c_str());
     }
   }
@@ -526,6 +551,7 @@ class Session {
            ", \"odometry\": " + odometry +
            ", \"clock\": " + clock +
            ", \"prediction\": " + JsonString(tracker_.prediction_source()) +
+           ", \"loops\": " + navmap_apps::LoopsJson(loops_) +
            ", \"skipped\": {\"garbage_bytes\": " + num(d.garbage_bytes) +
            ", \"bad_checksums\": " + num(d.checksum_errors) +
            ", \"truncated\": " + num(d.truncated) + ", \"malformed\": " + num(d.malformed) +
@@ -692,6 +718,10 @@ class Session {
   const bool estimating_noise_;  // the flags leave the noise or its growth to the estimate
   std::vector<navmap::Segment> streamed_;
   std::unique_ptr<navmap::eval::TumWriter> tum_;
+  std::unique_ptr<navmap::eval::TumWriter> closed_tum_;  // --closed-trajectory, at exit
+  std::unique_ptr<navmap::LoopCloser> closer_;            // --close-loops
+  std::vector<double> stamps_;                            // of the scans given to closer_
+  std::optional<navmap_apps::ClosedLoops> loops_;         // what closer_ gave, at exit
   std::optional<navmap_apps::SummaryFile> summary_json_;  // --summary-json, opened at start
   std::vector<navmap::Pose2> trajectory_;
   std::vector<navmap::Pose2> odometry_path_;  // the odometry paired with the tracked scans
@@ -754,9 +784,11 @@ int Run(int argc, char** argv) {
   Options opt = ParseArgs(argc, argv);
   navmap_apps::ConfigKeys keys;
   keys.Add("", opt.tracker.mapper);
+  keys.Add("loops.", opt.loops);
   navmap_apps::AddMapperAliases(keys);
-  navmap_apps::LoadConfig("navmap_live", keys, opt.config,
-                          [&opt] { return opt.tracker.Validate(); });
+  navmap_apps::LoadConfig("navmap_live", keys, opt.config, [&opt] {
+    return navmap_apps::Violations(opt.tracker, opt.loops);
+  });
   if (opt.print_config) {
     std::printf("# odometry: %s (a flag, not a key)\n",
                 opt.odometry ? opt.odometry->ToString().c_str() : "none (constant velocity)");

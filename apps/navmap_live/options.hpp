@@ -8,6 +8,7 @@
 #include <string>
 
 #include "common/cli.hpp"
+#include "navmap/matching/loop_closure.hpp"
 #include "common/mapper_config.hpp"
 #include "common/sensor_flags.hpp"
 #include "navmap/limits.hpp"
@@ -57,6 +58,14 @@ struct Options : navmap_apps::CommonFlags {
   double idle_timeout_s = 3.0;
   int status = -1;           // -1: when stderr is a terminal
   std::string summary_json;  // the summary as JSON, written at exit
+  // --close-loops: at exit, loop closure over the tracked scans (off by default, unlike
+  // navmap_replay: a live run's poses are published as they are tracked)
+  navmap::LoopClosureParams loops = [] {
+    navmap::LoopClosureParams p;
+    p.enabled = false;
+    return p;
+  }();
+  std::string closed_trajectory;  // --closed-trajectory FILE: the corrected poses, at exit
 };
 
 inline void Usage(FILE* f) {
@@ -70,7 +79,8 @@ inline void Usage(FILE* f) {
       "                   [--matcher segment-segment|segment-point|point-point]\n"
       "                   [--algorithm sef|lt|iepf] [--stream-segmenter sef|lt] [--config FILE]\n"
       "                   [--map out.json] [--svg out.svg] [--trajectory out.tum]\n"
-      "                   [--summary-json summary.json]\n"
+      "                   [--summary-json summary.json] [--close-loops]\n"
+      "                   [--closed-trajectory out.tum]\n"
       "                   [--max-range-m M] [--min-range-m M] [--range-noise-m S]\n"
       "                   [--range-noise-per-m G] [--infer-scans N] [--sensor-pose X,Y,YAW]\n"
       "                   [--max-backoff-s S] [--idle-timeout-s S]\n"
@@ -120,6 +130,10 @@ inline void Usage(FILE* f) {
       "  --idle-timeout-s   no byte for this long is a lost connection (default 3, at most\n"
       "                     86400; 0: never)\n"
       "  --exit-on-eof      when the scanner closes the connection, write outputs and exit 0\n"
+      "  --close-loops      at exit, close the loops over the tracked scans as navmap_replay\n"
+      "                     does: --map and --svg get the corrected map (--trajectory keeps the\n"
+      "                     poses as they were tracked and published)\n"
+      "  --closed-trajectory  at exit, the corrected poses as TUM (implies --close-loops)\n"
       "  --summary-json     the summary as JSON at exit (scans, scanner, range noise and its\n"
       "                     source, odometry, clock, what was skipped)\n"
       "  --strict           the first bad telegram or odometry line ends the run (exit 4)\n");
@@ -304,6 +318,11 @@ inline bool TakeRunFlag(navmap_apps::ArgParser& args, Options& o) {
     o.exit_on_eof = true;
   } else if (a == "--summary-json") {
     o.summary_json = args.Value();
+  } else if (a == "--close-loops") {
+    o.loops.enabled = true;
+  } else if (a == "--closed-trajectory") {
+    o.closed_trajectory = args.Value();
+    o.loops.enabled = true;
   } else if (a == "--status" || a == "--no-status") {
     o.status = a == "--status" ? 1 : 0;
   } else {

@@ -133,22 +133,16 @@ int Replay(const Options& opt) {
     progress.Update(reader->progress(), index);
   }
   progress.Finish(index);
-  std::optional<navmap::NavMap> corrected;  // the map at the loop-closed poses
   if (out.closer) {
-    stats.loops.emplace();
-    out.trajectory = out.closer->Close(&*stats.loops);
+    stats.loops = navmap_apps::CloseLoops(*out.closer);
+    out.trajectory = stats.loops->poses;
     for (std::size_t k = 0; out.tum && k < out.stamps.size(); ++k) {
       out.tum->Write(out.stamps[k], out.trajectory[k]);
     }
-    if (stats.loops->loops > 0) {
-      const auto rebuild = std::chrono::steady_clock::now();
-      corrected = out.closer->RebuildMap(out.trajectory);
-      stats.rebuild_s =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - rebuild).count();
-    }
   }
   if (out.tum) out.tum->Close();
-  const navmap::NavMap& map = corrected ? *corrected : mapper.map();
+  const navmap::NavMap& map =
+      stats.loops && stats.loops->map ? *stats.loops->map : mapper.map();
   WriteMapOutputs(opt, mapper, map, out);
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -10,10 +10,10 @@
 #include <vector>
 
 #include "common/json.hpp"
+#include "common/loops.hpp"
 #include "common/sensor_flags.hpp"
 #include "navmap/io/log_reader.hpp"
 #include "navmap/matching/incremental_mapper.hpp"
-#include "navmap/matching/loop_closure.hpp"
 
 namespace navmap_replay {
 
@@ -33,8 +33,7 @@ struct ReplayStats {
   long search_exhausted = 0;      ///< searches stopped at their work bound
   long widened = 0;               ///< scans searched over the largest heading window too
   long widened_kept = 0;          ///< of them, scans whose kept match that search seeded
-  std::optional<navmap::LoopClosureStats> loops;  ///< what loop closure did (none: off)
-  double rebuild_s = 0.0;  ///< rebuilding the map at the corrected poses [s]
+  std::optional<navmap_apps::ClosedLoops> loops;  ///< what loop closure did (none: off)
 
   void Add(const navmap::StepResult& s) {
     ++scans;
@@ -87,31 +86,6 @@ inline void PrintSearch(FILE* f, const ReplayStats& s) {
   }
 }
 
-/// What loop closure did, or that it was off.
-inline void PrintLoops(FILE* f, const ReplayStats& s) {
-  if (!s.loops) {
-    std::fprintf(f, "loop closure: off (--no-close-loops)\n");
-    return;
-  }
-  const navmap::LoopClosureStats& l = *s.loops;
-  std::fprintf(f,
-               "loop closure: %ld scans looked for a loop, %ld had an earlier scan near enough, "
-               "%ld loops found; the pose graph solved %ld times; %.2f s matching, %.2f s "
-               "solving",
-               l.queries, l.candidates, l.loops, l.solves, l.t_search_s, l.t_solve_s);
-  if (l.loops > 0) {
-    std::fprintf(f, ", %.2f s rebuilding the map; the trajectory and the map are the corrected ones",
-                 s.rebuild_s);
-  }
-  std::fprintf(f, "\n");
-  if (l.unkept_scans > 0) {
-    std::fprintf(f,
-                 "  %ld scans past loops.max_kept_beams were not kept: their poses follow the "
-                 "corrected ones, but they close no loop\n",
-                 l.unkept_scans);
-  }
-}
-
 inline void PrintSummary(FILE* f, const std::string& log, const ReplayStats& s,
                          const navmap::io::ReadDiagnostics& r,
                          const navmap::io::SensorReport& sensor, const navmap::NavMap& map,
@@ -124,7 +98,7 @@ inline void PrintSummary(FILE* f, const std::string& log, const ReplayStats& s,
   for (const auto& [k, n] : s.statuses) std::fprintf(f, "  match %s: %ld\n", k.c_str(), n);
   for (const auto& [k, n] : s.predictions) std::fprintf(f, "  prediction %s: %ld\n", k.c_str(), n);
   PrintSearch(f, s);
-  PrintLoops(f, s);
+  navmap_apps::PrintLoops(f, s.loops, "--no-close-loops");
   if (s.without_odometry > 0) {
     std::fprintf(f, "without odometry: %ld scans (predicted with constant velocity)\n",
                  s.without_odometry);
@@ -156,19 +130,6 @@ inline void PrintSummary(FILE* f, const std::string& log, const ReplayStats& s,
                static_cast<double>(map.MemoryBytes()) / 1024.0);
 }
 
-/// The loop closure's counts and times as JSON, null when it was off.
-inline std::string LoopsJson(const ReplayStats& s) {
-  if (!s.loops) return "null";
-  const navmap::LoopClosureStats& l = *s.loops;
-  const auto n = [](long v) { return std::to_string(v); };
-  return "{\"queries\": " + n(l.queries) + ", \"candidates\": " + n(l.candidates) +
-         ", \"loops\": " + n(l.loops) + ", \"solves\": " + n(l.solves) +
-         ", \"unkept_scans\": " + n(l.unkept_scans) +
-         ", \"search_s\": " + navmap_apps::JsonNumber(l.t_search_s) +
-         ", \"solve_s\": " + navmap_apps::JsonNumber(l.t_solve_s) +
-         ", \"rebuild_s\": " + navmap_apps::JsonNumber(s.rebuild_s) + "}";
-}
-
 /// The summary as one JSON object (--summary-json): the same facts as PrintSummary, for scripts.
 inline std::string SummaryJson(const std::string& log, const ReplayStats& s,
                                const navmap::io::ReadDiagnostics& r,
@@ -195,7 +156,7 @@ inline std::string SummaryJson(const std::string& log, const ReplayStats& s,
          ", \"widened\": " + n(s.widened) + ", \"widened_kept\": " + n(s.widened_kept) +
          ", \"median_ms\": " +
          (s.search_ms.empty() ? "null" : JsonNumber(ReplayStats::Percentile(s.search_ms, 0.5))) +
-         "}, \"loops\": " + LoopsJson(s) +
+         "}, \"loops\": " + navmap_apps::LoopsJson(s.loops) +
          ", \"without_odometry\": " + n(s.without_odometry) +
          ", \"empty_scans\": " + n(s.empty_scans) +
          ", \"stamps_repaired\": " + n(s.stamps_repaired) +

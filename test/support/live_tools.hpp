@@ -216,6 +216,10 @@ inline void ExpectSameAsReplay(const std::string& emulator_args, const std::stri
     EXPECT_NE(out.find("prediction: constant velocity (no odometry)"), std::string::npos) << out;
   }
   EXPECT_NE(out.find("0 garbage bytes, 0 bad checksums, 0 truncated"), std::string::npos) << out;
+  if (live_args.find("--close-loops") == std::string::npos) {
+    EXPECT_NE(out.find("loop closure: off (--close-loops closes them at exit)"), std::string::npos)
+        << out;
+  }
   if (!emu.device.empty() && emulator_args.find("--baud") == std::string::npos) {
     // Powered up at 9600 baud, the scanner answered the request for 500000.
     EXPECT_NE(out.find("9600 -> 500000 baud, 1 switches, 0 unanswered"), std::string::npos) << out;
