@@ -102,6 +102,29 @@ TEST(LoopClosure, TwoLapsOfADriftingTrajectoryCloseOntoTheTruth) {
             closer.RebuildMap(drifted).segments().size());
 }
 
+// A stretch where the mapper's matches left a direction to the prediction (degenerate, or
+// unusable) is where its drift came from: told so, the closure puts the correction there.
+TEST(LoopClosure, TheCorrectionGoesToTheStepsTheScansDidNotObserve) {
+  const Drive d = Laps(8);
+  std::vector<Pose2> drifted{d.truth.front()};
+  for (std::size_t k = 1; k < d.truth.size(); ++k) {
+    const double drift = k >= 30 && k < 60 ? 0.01 : 0.0;  // 0.3 rad over the second side
+    drifted.push_back(drifted.back() * d.truth[k - 1].Between(d.truth[k]) *
+                      Pose2(0.0, 0.0, drift));
+  }
+  LoopCloser told(MapperParams{}), untold(MapperParams{});
+  for (std::size_t k = 0; k < d.truth.size(); ++k) {
+    told.Add(d.scans[k], drifted[k], !(k >= 30 && k < 60));
+    untold.Add(d.scans[k], drifted[k]);
+  }
+  LoopClosureStats stats;
+  const std::vector<Pose2> with = told.Close(&stats);
+  EXPECT_GT(stats.loops, 5);
+  const std::vector<Pose2> without = untold.Close();
+  EXPECT_LT(MaxError(with, d.truth), 0.6 * MaxError(without, d.truth));
+  EXPECT_LT(MaxError(with, d.truth), 0.1);
+}
+
 TEST(LoopClosure, ExactPosesStayWhereTheyAre) {
   const Drive d = Laps(8);
   const LoopCloser closer = CloserOf(d, d.truth);

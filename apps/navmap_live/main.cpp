@@ -409,7 +409,7 @@ class Session {
     }
     if (tum_) tum_->Write(scan.stamp_s, step.step.T_map_robot);
     if (closer_) {
-      closer_->Add(scan, step.step.T_map_robot);
+      closer_->Add(scan, step.step);
       stamps_.push_back(scan.stamp_s);
     }
     if (step.step.match.status == navmap::MatchStatus::kNoSurface) ++no_surface_;

@@ -106,8 +106,13 @@ void BindLoopCloser(py::module_& m) {
            "`mapper`: the MapperParams of the mapper that tracked the scans (default ones "
            "when None); `params`: LoopClosureParams (or a dict) and/or its fields as keyword "
            "arguments. Raises ValueError listing every broken rule.")
-      .def("add", &LoopCloser::Add, "scan"_a, "T_map_robot"_a,
-           "One scan and its pose from the mapper (StepResult.T_map_robot), in order.")
+      .def("add", py::overload_cast<const Scan&, const Pose2&, bool>(&LoopCloser::Add), "scan"_a,
+           "T_map_robot"_a, "observed"_a = true,
+           "One scan and its pose from the mapper (StepResult.T_map_robot), in order; "
+           "`observed`: the mapper's match observed the whole pose (status 'converged'), else "
+           "the step to it is as uncertain as the motion model says.")
+      .def("add", py::overload_cast<const Scan&, const StepResult&>(&LoopCloser::Add),
+           "scan"_a, "step"_a, "The same from the mapper's StepResult of the scan.")
       .def("__len__", &LoopCloser::size)
       .def(
           "close",

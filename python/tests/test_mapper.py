@@ -40,7 +40,7 @@ def mapped(sena_log):
     steps, stamps = [], []
     for scan in navmap.open_log(sena_log):
         steps.append(mapper.process(scan))
-        closer.add(scan, steps[-1].T_map_robot)
+        closer.add(scan, steps[-1])
         stamps.append(scan.stamp_s)
     return mapper, steps, stamps, closer
 

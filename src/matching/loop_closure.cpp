@@ -66,7 +66,8 @@ LoopCloser::LoopCloser(const MapperParams& mapper, const LoopClosureParams& para
       segmenter_(mapper.segmenter),
       correlator_(mapper.correlator) {}
 
-void LoopCloser::Add(const Scan& scan, const Pose2& T_map_robot) {
+void LoopCloser::Add(const Scan& scan, const Pose2& T_map_robot, bool observed) {
+  observed_.push_back(observed);
   const double step =
       poses_.empty() ? 0.0 : (T_map_robot.translation() - poses_.back().translation()).norm();
   travel_.push_back(travel_.empty() ? 0.0 : travel_.back() + step);
@@ -199,8 +200,13 @@ std::vector<Pose2> LoopCloser::Close(LoopClosureStats* stats) const {
   for (int k = 1; k < n; ++k) {
     const Pose2 z = poses_[k - 1].Between(poses_[k]);
     const double d = z.translation().norm();
-    const double s_xy = p.step_sigma_m + p.step_sigma_per_m * d;
-    const double s_th = p.step_sigma_rad + p.step_sigma_rad_per_m * d;
+    double s_xy = p.step_sigma_m + p.step_sigma_per_m * d;
+    double s_th = p.step_sigma_rad + p.step_sigma_rad_per_m * d;
+    if (!observed_[k]) {  // the scans left a direction to the prediction: its uncertainty
+      const Eigen::Matrix3d c = mapper_.motion.IncrementCovariance(z);
+      s_xy = std::max(s_xy, std::sqrt(c(0, 0)));
+      s_th = std::max(s_th, std::sqrt(c(2, 2)));
+    }
     edges.push_back({k - 1, k, z, Eigen::Vector3d(s_xy, s_xy, s_th), false});
   }
   std::vector<Pose2> est = poses_;

@@ -118,8 +118,15 @@ class LoopCloser {
 
   /// One scan and its pose from the mapper (robot in the map frame), in the log's order. The
   /// scan is kept (ranges, angles, statuses and its segments) until Close, within
-  /// max_kept_beams; past that a scan is only a node of the graph.
-  void Add(const Scan& scan, const Pose2& T_map_robot);
+  /// max_kept_beams; past that a scan is only a node of the graph. `observed`: the mapper's
+  /// match observed the whole pose (MatchStatus::kConverged); else the step from the scan
+  /// before is as uncertain as the motion model says (at least the step sigmas), since the
+  /// pose followed the prediction in a direction at least.
+  void Add(const Scan& scan, const Pose2& T_map_robot, bool observed = true);
+  /// The same from the mapper's StepResult of the scan.
+  void Add(const Scan& scan, const StepResult& step) {
+    Add(scan, step.T_map_robot, step.match.status == MatchStatus::kConverged);
+  }
   [[nodiscard]] std::size_t size() const { return poses_.size(); }
 
   /// The corrected poses of every scan added, in order (the mapper's when no loop is found).
@@ -150,6 +157,7 @@ class LoopCloser {
   std::vector<Pose2> poses_;
   std::vector<double> travel_;  ///< path length of the mapper's poses up to each scan [m]
   std::vector<bool> kept_;  ///< the scan is kept (within max_kept_beams)
+  std::vector<bool> observed_;  ///< the mapper's match of the scan observed the whole pose
   std::size_t kept_beams_ = 0;
   long unkept_ = 0;
 };
