@@ -167,6 +167,25 @@ TEST(LoopClosure, ScansPastTheBeamBoundAreNodesOnly) {
   EXPECT_LT(MaxError(part, drifted), 1e-9);
 }
 
+TEST(LoopClosure, APoseOrScanBeyondTheLimitsIsANodeOnly) {
+  const Drive d = Laps(8);
+  LoopCloser closer(MapperParams{});
+  for (std::size_t k = 0; k < d.truth.size(); ++k) {
+    Scan scan = d.scans[k];
+    Pose2 pose = d.truth[k];
+    if (k == 100) pose = Pose2(std::nan(""), 0.0, 0.0);
+    if (k == 101) pose = Pose2(1e300, 0.0, 0.0);
+    if (k == 102) scan.angles_rad.pop_back();  // not Consistent()
+    closer.Add(scan, pose);
+  }
+  LoopClosureStats stats;
+  const std::vector<Pose2> closed = closer.Close(&stats);
+  EXPECT_EQ(stats.unkept_scans, 3);
+  EXPECT_GT(stats.loops, 5);
+  for (const Pose2& p : closed) ASSERT_TRUE(Scan::PoseWithinLimits(p));
+  EXPECT_LT((closed[101].translation() - d.truth[99].translation()).norm(), 0.05);
+}
+
 TEST(LoopClosure, ParametersAreChecked) {
   LoopClosureParams p;
   p.min_travel_m = 0.0;

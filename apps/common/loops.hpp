@@ -54,8 +54,8 @@ inline void PrintLoops(FILE* f, const std::optional<ClosedLoops>& loops, const c
   std::fprintf(f, "\n");
   if (l.unkept_scans > 0) {
     std::fprintf(f,
-                 "  %ld scans past loops.max_kept_beams were not kept: their poses follow the "
-                 "corrected ones, but they close no loop\n",
+                 "  %ld scans were not kept (past loops.max_kept_beams, or beyond the limits): "
+                 "their poses follow the corrected ones, but they close no loop\n",
                  l.unkept_scans);
   }
 }

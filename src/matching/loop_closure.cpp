@@ -67,12 +67,16 @@ LoopCloser::LoopCloser(const MapperParams& mapper, const LoopClosureParams& para
       correlator_(mapper.correlator) {}
 
 void LoopCloser::Add(const Scan& scan, const Pose2& T_map_robot, bool observed) {
-  observed_.push_back(observed);
+  // A pose beyond navmap/limits.hpp (the mapper gives none; a caller may) is the one before,
+  // and its scan only a node: Ceres is never handed a value it would log about.
+  const bool usable = Scan::PoseWithinLimits(T_map_robot) && scan.Consistent();
+  const Pose2 pose = usable ? T_map_robot : poses_.empty() ? Pose2() : poses_.back();
+  observed_.push_back(observed && usable);
   const double step =
-      poses_.empty() ? 0.0 : (T_map_robot.translation() - poses_.back().translation()).norm();
+      poses_.empty() ? 0.0 : (pose.translation() - poses_.back().translation()).norm();
   travel_.push_back(travel_.empty() ? 0.0 : travel_.back() + step);
-  poses_.push_back(T_map_robot);
-  if (kept_beams_ + scan.size() > params_.max_kept_beams) {
+  poses_.push_back(pose);
+  if (!usable || kept_beams_ + scan.size() > params_.max_kept_beams) {
     scans_.emplace_back();
     segments_.emplace_back();
     kept_.push_back(false);

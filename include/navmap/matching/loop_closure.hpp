@@ -104,7 +104,7 @@ struct LoopClosureStats {
   long candidates = 0;     ///< of them, with an earlier scan near enough: searched and matched
   long loops = 0;          ///< loop edges added (matches that observed the whole pose)
   long solves = 0;         ///< pose-graph solves
-  long unkept_scans = 0;   ///< scans past max_kept_beams: in the graph, never matched
+  long unkept_scans = 0;   ///< scans past max_kept_beams (or not Consistent()): nodes only
   double t_search_s = 0.0; ///< building submaps, searching and matching [s]
   double t_solve_s = 0.0;  ///< solving the graph [s]
 };
@@ -118,7 +118,9 @@ class LoopCloser {
 
   /// One scan and its pose from the mapper (robot in the map frame), in the log's order. The
   /// scan is kept (ranges, angles, statuses and its segments) until Close, within
-  /// max_kept_beams; past that a scan is only a node of the graph. `observed`: the mapper's
+  /// max_kept_beams; past that a scan is only a node of the graph. So is a scan that is not
+  /// Consistent() (the mapper processes a sanitized copy of it), and a pose beyond
+  /// navmap/limits.hpp is taken as the one before (the mapper gives none). `observed`: the mapper's
   /// match observed the whole pose (MatchStatus::kConverged); else the step from the scan
   /// before is as uncertain as the motion model says (at least the step sigmas), since the
   /// pose followed the prediction in a direction at least.
