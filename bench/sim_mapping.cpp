@@ -387,7 +387,8 @@ int main(int argc, char** argv) {
       g_close_loops = true;
     } else {
       std::fprintf(stderr,
-                   "sim_mapping: unknown option '%s'\nusage: sim_mapping [--keyframes] [--sick] [--close-loops]\n",
+                   "sim_mapping: unknown option '%s'\n"
+                   "usage: sim_mapping [--keyframes] [--sick] [--close-loops]\n",
                    argv[i]);
       return 2;
     }

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -157,14 +158,18 @@ TEST(LoopClosure, ScansPastTheBeamBoundAreNodesOnly) {
   EXPECT_EQ(stats.queries, 0);
   EXPECT_EQ(stats.loops, 0);
   EXPECT_LT(MaxError(closed, drifted), 1e-9);
-  // Room for the first lap only: the second lap finds nothing to close on among the kept
-  // scans but its own, so only a part of it is kept.
-  LoopClosureParams first_lap;
-  first_lap.max_kept_beams = 70 * d.scans.front().size();
-  const std::vector<Pose2> part = CloserOf(d, drifted, first_lap).Close(&stats);
-  EXPECT_EQ(stats.unkept_scans, static_cast<long>(d.truth.size()) - 70);
-  EXPECT_EQ(stats.loops, 0);
-  EXPECT_LT(MaxError(part, drifted), 1e-9);
+  // Room for the first lap and a quarter (110 scans): those come back to the start and close
+  // loops there; the later scans never look for one, and follow the corrected poses.
+  LoopClosureParams part;
+  part.max_kept_beams = 110 * d.scans.front().size();
+  LoopClosureStats all_stats, part_stats;
+  CloserOf(d, drifted).Close(&all_stats);
+  const std::vector<Pose2> partly = CloserOf(d, drifted, part).Close(&part_stats);
+  EXPECT_EQ(part_stats.unkept_scans, static_cast<long>(d.truth.size()) - 110);
+  EXPECT_GT(part_stats.loops, 0);
+  EXPECT_LT(part_stats.loops, all_stats.loops);
+  EXPECT_LT(part_stats.queries, all_stats.queries);
+  EXPECT_LT(MaxError(partly, d.truth), MaxError(drifted, d.truth));
 }
 
 TEST(LoopClosure, APoseOrScanBeyondTheLimitsIsANodeOnly) {
@@ -183,7 +188,24 @@ TEST(LoopClosure, APoseOrScanBeyondTheLimitsIsANodeOnly) {
   EXPECT_EQ(stats.unkept_scans, 3);
   EXPECT_GT(stats.loops, 5);
   for (const Pose2& p : closed) ASSERT_TRUE(Scan::PoseWithinLimits(p));
+  // The poses beyond the limits are the one before; the scan that is not Consistent() keeps its.
   EXPECT_LT((closed[101].translation() - d.truth[99].translation()).norm(), 0.05);
+  EXPECT_LT((closed[102].translation() - d.truth[102].translation()).norm(), 0.05);
+  EXPECT_GT((d.truth[102].translation() - d.truth[99].translation()).norm(), 0.5);
+}
+
+TEST(LoopClosure, AStopAskedForEndsTheSearchAndSolvesWhatWasFound) {
+  const Drive d = Laps(8);
+  const std::vector<Pose2> drifted = Drifted(d.truth, 0.002);
+  const LoopCloser closer = CloserOf(d, drifted);
+  const std::atomic<bool> stop{true};
+  LoopClosureStats stats;
+  const std::vector<Pose2> closed = closer.Close(&stats, &stop);
+  EXPECT_TRUE(stats.stopped);
+  EXPECT_EQ(stats.queries, 0);
+  EXPECT_EQ(stats.loops, 0);
+  ASSERT_EQ(closed.size(), drifted.size());
+  EXPECT_LT(MaxError(closed, drifted), 1e-9);
 }
 
 TEST(LoopClosure, ParametersAreChecked) {

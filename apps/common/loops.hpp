@@ -2,6 +2,7 @@
 // Loop closure in the tools: navmap_replay's (on by default) and navmap_live's (--close-loops,
 // at exit). Runs LoopCloser over the tracked scans, and prints and writes what it did.
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <optional>
@@ -23,9 +24,10 @@ struct ClosedLoops {
   double rebuild_s = 0.0;  ///< rebuilding the map [s]
 };
 
-inline ClosedLoops CloseLoops(const navmap::LoopCloser& closer) {
+inline ClosedLoops CloseLoops(const navmap::LoopCloser& closer,
+                              const std::atomic<bool>* stop = nullptr) {
   ClosedLoops out;
-  out.poses = closer.Close(&out.stats);
+  out.poses = closer.Close(&out.stats, stop);
   if (out.stats.loops > 0) {
     const auto start = std::chrono::steady_clock::now();
     out.map = closer.RebuildMap(out.poses);
@@ -35,8 +37,10 @@ inline ClosedLoops CloseLoops(const navmap::LoopCloser& closer) {
   return out;
 }
 
-/// The summary line; `off` is printed when the run closed no loops (`loops` empty).
-inline void PrintLoops(FILE* f, const std::optional<ClosedLoops>& loops, const char* off) {
+/// The summary line; `off` is printed when the run closed no loops (`loops` empty), `outputs`
+/// (which outputs are corrected) when it found some.
+inline void PrintLoops(FILE* f, const std::optional<ClosedLoops>& loops, const char* off,
+                       const char* outputs) {
   if (!loops) {
     std::fprintf(f, "loop closure: off (%s)\n", off);
     return;
@@ -47,11 +51,11 @@ inline void PrintLoops(FILE* f, const std::optional<ClosedLoops>& loops, const c
                "%ld loops found; the pose graph solved %ld times; %.2f s matching, %.2f s "
                "solving",
                l.queries, l.candidates, l.loops, l.solves, l.t_search_s, l.t_solve_s);
-  if (l.loops > 0) {
-    std::fprintf(f, ", %.2f s rebuilding the map; the trajectory and the map are the corrected "
-                 "ones", loops->rebuild_s);
-  }
+  if (l.loops > 0) std::fprintf(f, ", %.2f s rebuilding the map; %s", loops->rebuild_s, outputs);
   std::fprintf(f, "\n");
+  if (l.stopped) {
+    std::fprintf(f, "  stopped by an interrupt: the loops found until then are closed\n");
+  }
   if (l.unkept_scans > 0) {
     std::fprintf(f,
                  "  %ld scans were not kept (past loops.max_kept_beams, or beyond the limits): "
@@ -67,7 +71,8 @@ inline std::string LoopsJson(const std::optional<ClosedLoops>& loops) {
   const auto n = [](long v) { return std::to_string(v); };
   return "{\"queries\": " + n(l.queries) + ", \"candidates\": " + n(l.candidates) +
          ", \"loops\": " + n(l.loops) + ", \"solves\": " + n(l.solves) +
-         ", \"unkept_scans\": " + n(l.unkept_scans) + ", \"search_s\": " +
+         ", \"unkept_scans\": " + n(l.unkept_scans) +
+         ", \"stopped\": " + (l.stopped ? "true" : "false") + ", \"search_s\": " +
          JsonNumber(l.t_search_s) + ", \"solve_s\": " + JsonNumber(l.t_solve_s) +
          ", \"rebuild_s\": " + JsonNumber(loops->rebuild_s) + "}";
 }

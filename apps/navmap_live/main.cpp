@@ -14,7 +14,9 @@
 
 #include <algorithm>
 #include <boost/asio.hpp>
+#include <atomic>
 #include <chrono>
+#include <csignal>
 #include <cmath>
 #include <cstdio>
 #include <deque>
@@ -59,6 +61,10 @@ using navmap_apps::UnixSeconds;
 bool IsSerial(const Options& opt) {
   return opt.scanner.kind == live::StreamEndpoint::Kind::kSerial;
 }
+
+// Set by Ctrl-C or SIGTERM while the loops are closed at exit (--close-loops).
+std::atomic<bool> g_stop_closing{false};
+extern "C" void StopClosing(int) { g_stop_closing = true; }
 
 class Session {
  public:
@@ -484,9 +490,15 @@ class Session {
     const navmap::NavMap* map = &tracker_.mapper().map();
     const std::vector<navmap::Pose2>* poses = &trajectory_;
     if (closer_) {
-      if (closer_->size() > 0 && opt_.status != 0)
-        std::fprintf(stderr, "closing the loops over %zu scans\n", closer_->size());
-      loops_ = navmap_apps::CloseLoops(*closer_);
+      // The run's signal handling has ended: Ctrl-C or SIGTERM now stops looking for loops,
+      // and the loops found so far are solved and written.
+      std::signal(SIGINT, StopClosing);
+      std::signal(SIGTERM, StopClosing);
+      if (closer_->size() > 0 && opt_.status != 0) {
+        std::fprintf(stderr, "closing the loops over %zu scans (Ctrl-C stops it)\n",
+                     closer_->size());
+      }
+      loops_ = navmap_apps::CloseLoops(*closer_, &g_stop_closing);
       for (std::size_t k = 0; closed_tum_ && k < stamps_.size(); ++k) {
         closed_tum_->Write(stamps_[k], loops_->poses[k]);
       }
@@ -507,7 +519,9 @@ class Session {
     PrintOdometryAndClock();
     std::printf("  prediction: %s\n", tracker_.prediction_source());
     std::printf("  ");
-    navmap_apps::PrintLoops(stdout, loops_, "--close-loops closes them at exit");
+    navmap_apps::PrintLoops(stdout, loops_, "--close-loops closes them at exit",
+                            "--map, --svg and --closed-trajectory are the corrected ones "
+                            "(--trajectory the tracked poses)");
     PrintSkipped();
     for (const std::string* f : {&opt_.trajectory, &opt_.closed_trajectory, &opt_.map_json,
                                  &opt_.svg, &opt_.summary_json}) {
@@ -789,6 +803,10 @@ int Run(int argc, char** argv) {
   navmap_apps::LoadConfig("navmap_live", keys, opt.config, [&opt] {
     return navmap_apps::Violations(opt.tracker, opt.loops);
   });
+  if (!opt.closed_trajectory.empty() && !opt.loops.enabled) {
+    throw navmap_apps::UsageError("--closed-trajectory: the config turns loop closure off "
+                                  "(loops.enabled = false)");
+  }
   if (opt.print_config) {
     std::printf("# odometry: %s (a flag, not a key)\n",
                 opt.odometry ? opt.odometry->ToString().c_str() : "none (constant velocity)");

@@ -98,7 +98,8 @@ inline void PrintSummary(FILE* f, const std::string& log, const ReplayStats& s,
   for (const auto& [k, n] : s.statuses) std::fprintf(f, "  match %s: %ld\n", k.c_str(), n);
   for (const auto& [k, n] : s.predictions) std::fprintf(f, "  prediction %s: %ld\n", k.c_str(), n);
   PrintSearch(f, s);
-  navmap_apps::PrintLoops(f, s.loops, "--no-close-loops");
+  navmap_apps::PrintLoops(f, s.loops, "--no-close-loops",
+                          "the trajectory and the map are the corrected ones");
   if (s.without_odometry > 0) {
     std::fprintf(f, "without odometry: %ld scans (predicted with constant velocity)\n",
                  s.without_odometry);

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -67,23 +68,22 @@ LoopCloser::LoopCloser(const MapperParams& mapper, const LoopClosureParams& para
       correlator_(mapper.correlator) {}
 
 void LoopCloser::Add(const Scan& scan, const Pose2& T_map_robot, bool observed) {
-  // A pose beyond navmap/limits.hpp (the mapper gives none; a caller may) is the one before,
-  // and its scan only a node: Ceres is never handed a value it would log about.
-  const bool usable = Scan::PoseWithinLimits(T_map_robot) && scan.Consistent();
-  const Pose2 pose = usable ? T_map_robot : poses_.empty() ? Pose2() : poses_.back();
-  observed_.push_back(observed && usable);
+  // A pose beyond navmap/limits.hpp (the mapper gives none; a caller may) is the one before, and
+  // its scan only a node: Ceres is never handed a value it would log about. A scan that is not
+  // Consistent() (the mapper tracked a sanitized copy) keeps its pose but is not kept.
+  const bool finite = Scan::PoseWithinLimits(T_map_robot);
+  const Pose2 pose = finite ? T_map_robot : poses_.empty() ? Pose2() : poses_.back();
+  observed_.push_back(observed && finite);
   const double step =
       poses_.empty() ? 0.0 : (pose.translation() - poses_.back().translation()).norm();
   travel_.push_back(travel_.empty() ? 0.0 : travel_.back() + step);
   poses_.push_back(pose);
-  if (!usable || kept_beams_ + scan.size() > params_.max_kept_beams) {
-    scans_.emplace_back();
-    segments_.emplace_back();
-    kept_.push_back(false);
+  if (!finite || !scan.Consistent() || kept_beams_ + scan.size() > params_.max_kept_beams) {
+    slot_.push_back(-1);
     ++unkept_;
     return;
   }
-  kept_.push_back(true);
+  slot_.push_back(static_cast<int>(scans_.size()));
   kept_beams_ += scan.size();
   scans_.push_back(scan);
   segments_.push_back(segmenter_.Run(scan).segments);
@@ -98,14 +98,14 @@ void LoopCloser::Add(const Scan& scan, const Pose2& T_map_robot, bool observed) 
 int LoopCloser::Candidate(int i, const std::vector<Pose2>& est, double since_loop_m,
                           double& window_m) const {
   const LoopClosureParams& p = params_;
-  const Scan& scan = scans_[i];
+  const Scan& scan = ScanOf(i);
   const double fov =
       scan.size() > 1 ? std::abs(scan.angles_rad.back() - scan.angles_rad.front()) : 0.0;
   const double max_turn = std::clamp(fov - 0.5 * kPi, 0.0, kPi);
   int best = -1;
   double best_cost = std::numeric_limits<double>::infinity();
   for (int j = 0; j < i && travel_[i] - travel_[j] >= p.min_travel_m; ++j) {
-    if (!kept_[j]) continue;
+    if (slot_[j] < 0) continue;
     const double d = (est[i].translation() - est[j].translation()).norm();
     const double turn = std::abs(WrapAngle(est[i].theta() - est[j].theta()));
     const double drift = p.window_per_m * std::min(travel_[i] - travel_[j], since_loop_m);
@@ -126,7 +126,7 @@ NavMap LoopCloser::Submap(int j, int i, const std::vector<Pose2>& est) const {
   const LoopClosureParams& p = params_;
   NavMap submap(mapper_.map);
   const auto insert = [&](int k) {
-    if (kept_[k]) submap.Insert(segments_[k], scans_[k], est[k] * scans_[k].T_robot_sensor);
+    if (slot_[k] >= 0) submap.Insert(SegmentsOf(k), ScanOf(k), est[k] * ScanOf(k).T_robot_sensor);
   };
   for (int k = j; k >= 0 && travel_[j] - travel_[k] <= p.submap_travel_m; --k) insert(k);
   for (int k = j + 1; k < i && travel_[k] - travel_[j] <= p.submap_travel_m &&
@@ -145,7 +145,7 @@ bool LoopCloser::MatchLoop(int j, int i, const std::vector<Pose2>& est, double w
                            Edge& edge) const {
   const LoopClosureParams& p = params_;
   const CorrelativeSearchParams& sp = mapper_.search;
-  const Scan& scan = scans_[i];
+  const Scan& scan = ScanOf(i);
   const NavMap submap = Submap(j, i, est);
   const Pose2 centre = est[i] * scan.T_robot_sensor;
   const std::vector<ScoredPose> seeds =
@@ -156,7 +156,7 @@ bool LoopCloser::MatchLoop(int j, int i, const std::vector<Pose2>& est, double w
   prior.covariance =
       Eigen::Vector3d(window_m * window_m, window_m * window_m,
                       p.max_heading_rad * p.max_heading_rad).asDiagonal();
-  const MatchResult m = correlator_.MatchFrom(submap, scan, segments_[i], prior,
+  const MatchResult m = correlator_.MatchFrom(submap, scan, SegmentsOf(i), prior,
                                               seeds.front().T_map_sensor, false);
   if (m.status != MatchStatus::kConverged || m.inlier_fraction() < p.min_inlier_fraction) {
     return false;
@@ -196,7 +196,8 @@ void LoopCloser::Solve(int last, const std::vector<Edge>& edges, std::vector<Pos
 // Scan by scan: the pose follows the previous corrected one by the mapper's step; every
 // query_spacing_m of path the scan looks for a loop; a loop that disagrees with the poses so far
 // by more than its sigma solves the graph up to that scan. The whole graph is solved at the end.
-std::vector<Pose2> LoopCloser::Close(LoopClosureStats* stats) const {
+std::vector<Pose2> LoopCloser::Close(LoopClosureStats* stats,
+                                     const std::atomic<bool>* stop) const {
   const LoopClosureParams& p = params_;
   LoopClosureStats st;
   const int n = static_cast<int>(poses_.size());
@@ -207,7 +208,8 @@ std::vector<Pose2> LoopCloser::Close(LoopClosureStats* stats) const {
     double s_xy = p.step_sigma_m + p.step_sigma_per_m * d;
     double s_th = p.step_sigma_rad + p.step_sigma_rad_per_m * d;
     if (!observed_[k]) {  // the scans left a direction to the prediction: its uncertainty
-      const Eigen::Matrix3d c = mapper_.motion.IncrementCovariance(z);
+      const Eigen::Matrix3d c = mapper_.motion.IncrementCovariance(
+          z, mapper_.use_odometry ? 1.0 : mapper_.motion.constant_velocity_scale);
       s_xy = std::max(s_xy, std::sqrt(c(0, 0)));
       s_th = std::max(s_th, std::sqrt(c(2, 2)));
     }
@@ -217,7 +219,11 @@ std::vector<Pose2> LoopCloser::Close(LoopClosureStats* stats) const {
   double last_query = -std::numeric_limits<double>::infinity(), last_loop = 0.0;
   for (int i = 1; i < n; ++i) {
     est[i] = est[i - 1] * edges[static_cast<std::size_t>(i - 1)].Z_a_b;
-    if (!kept_[i] || travel_[i] - last_query < p.query_spacing_m) continue;
+    if (st.stopped || slot_[i] < 0 || travel_[i] - last_query < p.query_spacing_m) continue;
+    if (stop && stop->load()) {
+      st.stopped = true;
+      continue;
+    }
     last_query = travel_[i];
     ++st.queries;
     double window_m = 0.0;
@@ -233,9 +239,11 @@ std::vector<Pose2> LoopCloser::Close(LoopClosureStats* stats) const {
     ++st.loops;
     last_loop = travel_[i];
     const Pose2 err = loop.Z_a_b.Between(est[j].Between(est[i]));
-    if (err.translation().norm() > p.loop_sigma_m || std::abs(err.theta()) > p.loop_sigma_rad) {
-      Solve(i, edges, est, st);
-    }
+    // Solving as the loops come gives the next windows corrected poses; it stops once it has
+    // taken as long as the matching plus a second, so that a long log's closure stays linear.
+    const bool off = err.translation().norm() > p.loop_sigma_m ||
+                     std::abs(err.theta()) > p.loop_sigma_rad;
+    if (off && st.t_solve_s <= st.t_search_s + 1.0) Solve(i, edges, est, st);
   }
   if (st.loops > 0) Solve(n - 1, edges, est, st);
   st.unkept_scans = unkept_;
@@ -245,8 +253,9 @@ std::vector<Pose2> LoopCloser::Close(LoopClosureStats* stats) const {
 
 NavMap LoopCloser::RebuildMap(const std::vector<Pose2>& poses) const {
   NavMap map(mapper_.map);
-  for (std::size_t k = 0; k < scans_.size() && k < poses.size(); ++k) {
-    if (kept_[k]) map.Insert(segments_[k], scans_[k], poses[k] * scans_[k].T_robot_sensor);
+  for (std::size_t k = 0; k < slot_.size() && k < poses.size(); ++k) {
+    const int i = static_cast<int>(k);
+    if (slot_[k] >= 0) map.Insert(SegmentsOf(i), ScanOf(i), poses[k] * ScanOf(i).T_robot_sensor);
   }
   return map;
 }

@@ -9,6 +9,7 @@
 /// The mapper's map is left as it is; the corrected poses can rebuild one (RebuildMap).
 
 #include <Eigen/Core>
+#include <atomic>
 #include <vector>
 
 #include "navmap/map/nav_map.hpp"
@@ -27,13 +28,14 @@ struct LoopClosureParams {
   double min_travel_m = 10.0;
   /// Path travelled between two scans that look for a loop [m], >= 0.
   double query_spacing_m = 1.0;
-  /// An earlier scan is a candidate when its corrected position lies this near [m], > 0; the
-  /// search window's half-width in x and y.
+  /// An earlier scan is a candidate when its corrected position lies this near [m], in (0, 50];
+  /// the search window's half-width in x and y.
   double max_distance_m = 2.0;
   /// The window grows by this much per metre travelled since the last loop (or since the
   /// candidate, if nearer) [m/m], >= 0: the drift of the mapper's poses between loops.
   double window_per_m = 0.02;
-  /// The window's largest half-width in x and y [m], >= max_distance_m.
+  /// The window's largest half-width in x and y [m], in [max_distance_m, 50] (the search's
+  /// raster and time grow with it: at 50 m, aces took 65 MB and 16 s).
   double max_window_m = 5.0;
   /// The search window's half-width in heading [rad], in (0, pi].
   double max_heading_rad = 0.5;
@@ -49,8 +51,9 @@ struct LoopClosureParams {
   /// Sigma of a loop edge [m, rad], > 0.
   double loop_sigma_m = 0.05;
   double loop_sigma_rad = 0.01;
-  /// Beams kept for the loop matches, >= 0 (17 bytes each: 20 million are 340 MB); the scans
-  /// past it are nodes of the graph only.
+  /// Beams kept for the loop matches, >= 0 (about 31 bytes each with the scan's segments,
+  /// measured on freiburg-079: 20 million are some 600 MB); the scans past it are nodes of the
+  /// graph only (a pose and a few flags each).
   std::size_t max_kept_beams = 20'000'000;
 
   [[nodiscard]] std::vector<Violation> Validate() const;
@@ -67,12 +70,12 @@ struct params::Table<LoopClosureParams> {
                      "least path between two scans that close a loop"),
       params::Number("query_spacing_m", &L::query_spacing_m, "m", R::Ge(0),
                      "path between two scans that look for a loop"),
-      params::Number("max_distance_m", &L::max_distance_m, "m", R::Gt(0),
+      params::Number("max_distance_m", &L::max_distance_m, "m", R::Gt(0).Le(50, "50"),
                      "an earlier scan this near is a candidate; the search's half-width"),
       params::Number("window_per_m", &L::window_per_m, "m/m", R::Ge(0),
                      "the window's growth per metre since the last loop"),
       params::Number("max_window_m", &L::max_window_m, "m",
-                     R::GeField(&L::max_distance_m, "max_distance_m"),
+                     R::GeField(&L::max_distance_m, "max_distance_m").Le(50, "50"),
                      "the window's largest half-width in x and y"),
       params::Number("max_heading_rad", &L::max_heading_rad, "rad", R::Gt(0).Le(kPi, "pi"),
                      "the search's half-width in heading"),
@@ -105,6 +108,7 @@ struct LoopClosureStats {
   long loops = 0;          ///< loop edges added (matches that observed the whole pose)
   long solves = 0;         ///< pose-graph solves
   long unkept_scans = 0;   ///< scans past max_kept_beams (or not Consistent()): nodes only
+  bool stopped = false;    ///< stopped looking for loops when asked to (Close's `stop`)
   double t_search_s = 0.0; ///< building submaps, searching and matching [s]
   double t_solve_s = 0.0;  ///< solving the graph [s]
 };
@@ -132,7 +136,10 @@ class LoopCloser {
   [[nodiscard]] std::size_t size() const { return poses_.size(); }
 
   /// The corrected poses of every scan added, in order (the mapper's when no loop is found).
-  std::vector<Pose2> Close(LoopClosureStats* stats = nullptr) const;
+  /// When `stop` becomes true (an interrupt), no more loops are looked for, and the graph of
+  /// the loops found so far is solved (LoopClosureStats::stopped).
+  std::vector<Pose2> Close(LoopClosureStats* stats = nullptr,
+                           const std::atomic<bool>* stop = nullptr) const;
   /// A map of every kept scan inserted at `poses` (Close's), with the mapper's map parameters.
   [[nodiscard]] NavMap RebuildMap(const std::vector<Pose2>& poses) const;
 
@@ -154,11 +161,16 @@ class LoopCloser {
   LoopClosureParams params_;
   Segmenter segmenter_;
   Correlator correlator_;
-  std::vector<Scan> scans_;  ///< empty past max_kept_beams
-  std::vector<std::vector<Segment>> segments_;
+  [[nodiscard]] const Scan& ScanOf(int k) const { return scans_[slot_[k]]; }
+  [[nodiscard]] const std::vector<Segment>& SegmentsOf(int k) const {
+    return segments_[slot_[k]];
+  }
+
+  std::vector<Scan> scans_;  ///< the kept scans
+  std::vector<std::vector<Segment>> segments_;  ///< theirs
   std::vector<Pose2> poses_;
   std::vector<double> travel_;  ///< path length of the mapper's poses up to each scan [m]
-  std::vector<bool> kept_;  ///< the scan is kept (within max_kept_beams)
+  std::vector<int> slot_;  ///< per scan added: its index in scans_, -1 when not kept
   std::vector<bool> observed_;  ///< the mapper's match of the scan observed the whole pose
   std::size_t kept_beams_ = 0;
   long unkept_ = 0;
