@@ -164,7 +164,7 @@ Run Map(const std::vector<navmap::Scan>& scans, const eval::Trajectory& odometry
     const navmap::StepResult step = mapper.Process(scan);
     run.estimate.push_back({scan.stamp_s, step.T_map_robot});
     ms.push_back(step.t_segment_ms + step.t_match_ms + step.t_map_ms);
-    if (g_close_loops) closer.Add(scan, step);
+    if (g_close_loops) closer.Add(scan, step, &mapper.segments());
   }
   if (g_close_loops) {
     const std::vector<navmap::Pose2> closed = closer.Close();

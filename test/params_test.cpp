@@ -427,24 +427,26 @@ std::string FieldTable() {
   return keys.Markdown("field");
 }
 
-TEST(ConfigDocs, ParametersMdListsEveryKeyAsTheTablesSay) {
-  MapperParams p;
+/// The config keys of S's fields, `prefix` first, as docs/parameters.md has them between the
+/// markers of `section`.
+template <typename S>
+void ExpectKeysSection(const std::string& section, const std::string& prefix) {
+  S p;
   ConfigKeys keys;
-  keys.Add("", p);
+  keys.Add(prefix, p);
   const std::string table = keys.Markdown();
-  EXPECT_EQ(DocSection("the parameter tables"), table)
-      << "docs/parameters.md is out of date; the table between the markers should be:\n"
+  EXPECT_EQ(DocSection(section), table)
+      << "docs/parameters.md is out of date; the table between the markers of " << section
+      << " should be:\n"
       << table;
 }
 
+TEST(ConfigDocs, ParametersMdListsEveryKeyAsTheTablesSay) {
+  ExpectKeysSection<MapperParams>("the parameter tables", "");
+}
+
 TEST(ConfigDocs, ParametersMdListsTheLoopClosureKeys) {
-  LoopClosureParams p;
-  ConfigKeys keys;
-  keys.Add("loops.", p);
-  const std::string table = keys.Markdown();
-  EXPECT_EQ(DocSection("the loop closure's keys"), table)
-      << "docs/parameters.md is out of date; the table between the markers should be:\n"
-      << table;
+  ExpectKeysSection<LoopClosureParams>("the loop closure's keys", "loops.");
 }
 
 TEST(ConfigDocs, ParametersMdListsTheFieldsOfTheOtherStructs) {

@@ -24,7 +24,7 @@ int main() {
     const navmap::StepResult step = mapper.Process(scan);
     // step.T_map_robot: the corrected pose; step.match: status, covariance, inliers.
     if (step.match.usable()) ++matched;
-    closer.Add(scan, step);
+    closer.Add(scan, step, &mapper.segments());  // the segments the mapper used
     ++scans;
   }
 

@@ -16,8 +16,8 @@
 #include <boost/asio.hpp>
 #include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <deque>
 #include <memory>
@@ -415,7 +415,7 @@ class Session {
     }
     if (tum_) tum_->Write(scan.stamp_s, step.step.T_map_robot);
     if (closer_) {
-      closer_->Add(scan, step.step);
+      closer_->Add(scan, step.step, &tracker_.mapper().segments());
       stamps_.push_back(scan.stamp_s);
     }
     if (step.step.match.status == navmap::MatchStatus::kNoSurface) ++no_surface_;

@@ -8,10 +8,10 @@
 #include <string>
 
 #include "common/cli.hpp"
-#include "navmap/matching/loop_closure.hpp"
 #include "common/mapper_config.hpp"
 #include "common/sensor_flags.hpp"
 #include "navmap/limits.hpp"
+#include "navmap/matching/loop_closure.hpp"
 #include "navmap/live/cola.hpp"
 #include "navmap/live/live_tracker.hpp"
 #include "navmap/live/lms2xx.hpp"

@@ -87,7 +87,7 @@ void ProcessScan(const navmap::Scan& scan, navmap::IncrementalMapper& mapper, Ou
   const navmap::StepResult step = mapper.Process(scan);
   const double stamp_s = TrajectoryStamp(scan.stamp_s, stats);
   if (out.closer) {
-    out.closer->Add(scan, step);
+    out.closer->Add(scan, step, &mapper.segments());
     out.stamps.push_back(stamp_s);
   } else if (out.tum) {
     out.tum->Write(stamp_s, step.T_map_robot);

@@ -111,8 +111,11 @@ void BindLoopCloser(py::module_& m) {
            "One scan and its pose from the mapper (StepResult.T_map_robot), in order; "
            "`observed`: the mapper's match observed the whole pose (status 'converged'), else "
            "the step to it is as uncertain as the motion model says.")
-      .def("add", py::overload_cast<const Scan&, const StepResult&>(&LoopCloser::Add),
-           "scan"_a, "step"_a, "The same from the mapper's StepResult of the scan.")
+      .def(
+          "add", [](LoopCloser& self, const Scan& scan, const StepResult& step) {
+            self.Add(scan, step);
+          },
+          "scan"_a, "step"_a, "The same from the mapper's StepResult of the scan.")
       .def("__len__", &LoopCloser::size)
       .def(
           "close",

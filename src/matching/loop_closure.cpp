@@ -18,8 +18,9 @@ namespace navmap {
 
 namespace {
 
+/// An angle in [-pi, pi) for Ceres' Jets too (navmap::WrapAngle takes doubles).
 template <typename T>
-T WrapAngle(const T& a) {
+T WrapJetAngle(const T& a) {
   using std::floor;
   const T two_pi = T(2.0 * kPi);
   return a - two_pi * floor((a + T(kPi)) / two_pi);
@@ -39,7 +40,7 @@ struct EdgeCost {
     const T dx = b[0] - a[0], dy = b[1] - a[1];
     r[0] = (c * dx + s * dy - T(z_.x())) * T(inv_sigma_.x());
     r[1] = (-s * dx + c * dy - T(z_.y())) * T(inv_sigma_.y());
-    r[2] = WrapAngle(b[2] - a[2] - T(z_.theta())) * T(inv_sigma_.z());
+    r[2] = WrapJetAngle(b[2] - a[2] - T(z_.theta())) * T(inv_sigma_.z());
     return true;
   }
 
@@ -67,7 +68,8 @@ LoopCloser::LoopCloser(const MapperParams& mapper, const LoopClosureParams& para
       segmenter_(mapper.segmenter),
       correlator_(mapper.correlator) {}
 
-void LoopCloser::Add(const Scan& scan, const Pose2& T_map_robot, bool observed) {
+void LoopCloser::AddScan(const Scan& scan, const Pose2& T_map_robot, bool observed,
+                         const std::vector<Segment>* segments) {
   // A pose beyond navmap/limits.hpp (the mapper gives none; a caller may) is the one before, and
   // its scan only a node: Ceres is never handed a value it would log about. A scan that is not
   // Consistent() (the mapper tracked a sanitized copy) keeps its pose but is not kept.
@@ -80,13 +82,16 @@ void LoopCloser::Add(const Scan& scan, const Pose2& T_map_robot, bool observed) 
   poses_.push_back(pose);
   if (!finite || !scan.Consistent() || kept_beams_ + scan.size() > params_.max_kept_beams) {
     slot_.push_back(-1);
-    ++unkept_;
     return;
   }
   slot_.push_back(static_cast<int>(scans_.size()));
   kept_beams_ += scan.size();
   scans_.push_back(scan);
-  segments_.push_back(segmenter_.Run(scan).segments);
+  segments_.push_back(segments ? *segments : segmenter_.Run(scan).segments);
+}
+
+void LoopCloser::InsertScan(NavMap& map, int k, const Pose2& T_map_robot) const {
+  if (slot_[k] >= 0) map.Insert(SegmentsOf(k), ScanOf(k), T_map_robot * ScanOf(k).T_robot_sensor);
 }
 
 // The earlier scan nearest to scan i (a metre of distance as bad as a radian of turn) among
@@ -125,14 +130,13 @@ int LoopCloser::Candidate(int i, const std::vector<Pose2>& est, double since_loo
 NavMap LoopCloser::Submap(int j, int i, const std::vector<Pose2>& est) const {
   const LoopClosureParams& p = params_;
   NavMap submap(mapper_.map);
-  const auto insert = [&](int k) {
-    if (slot_[k] >= 0) submap.Insert(SegmentsOf(k), ScanOf(k), est[k] * ScanOf(k).T_robot_sensor);
-  };
-  for (int k = j; k >= 0 && travel_[j] - travel_[k] <= p.submap_travel_m; --k) insert(k);
+  for (int k = j; k >= 0 && travel_[j] - travel_[k] <= p.submap_travel_m; --k) {
+    InsertScan(submap, k, est[k]);
+  }
   for (int k = j + 1; k < i && travel_[k] - travel_[j] <= p.submap_travel_m &&
                       travel_[i] - travel_[k] >= p.min_travel_m;
        ++k) {
-    insert(k);
+    InsertScan(submap, k, est[k]);
   }
   return submap;
 }
@@ -188,7 +192,7 @@ void LoopCloser::Solve(int last, const std::vector<Edge>& edges, std::vector<Pos
   options.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
-  for (int k = 0; k <= last; ++k) est[k] = Pose2(x[k][0], x[k][1], WrapAngle(x[k][2]));
+  for (int k = 0; k <= last; ++k) est[k] = Pose2(x[k][0], x[k][1], x[k][2]);  // wraps
   ++st.solves;
   st.t_solve_s += Seconds(start);
 }
@@ -246,17 +250,15 @@ std::vector<Pose2> LoopCloser::Close(LoopClosureStats* stats,
     if (off && st.t_solve_s <= st.t_search_s + 1.0) Solve(i, edges, est, st);
   }
   if (st.loops > 0) Solve(n - 1, edges, est, st);
-  st.unkept_scans = unkept_;
+  st.unkept_scans = static_cast<long>(slot_.size() - scans_.size());
   if (stats) *stats = st;
   return est;
 }
 
 NavMap LoopCloser::RebuildMap(const std::vector<Pose2>& poses) const {
   NavMap map(mapper_.map);
-  for (std::size_t k = 0; k < slot_.size() && k < poses.size(); ++k) {
-    const int i = static_cast<int>(k);
-    if (slot_[k] >= 0) map.Insert(SegmentsOf(i), ScanOf(i), poses[k] * ScanOf(i).T_robot_sensor);
-  }
+  const int n = static_cast<int>(std::min(slot_.size(), poses.size()));
+  for (int k = 0; k < n; ++k) InsertScan(map, k, poses[k]);
   return map;
 }
 

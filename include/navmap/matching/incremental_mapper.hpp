@@ -169,6 +169,10 @@ class IncrementalMapper {
   [[nodiscard]] const NavMap& map() const { return map_; }
   [[nodiscard]] const MapperParams& params() const { return params_; }
   [[nodiscard]] long scans() const { return scans_; }
+  /// The segments of the scan processed last (sensor frame): its segmenter's, or those given to
+  /// Process(scan, segments); they index the beams of its sanitized copy when the scan was not
+  /// Consistent().
+  [[nodiscard]] const std::vector<Segment>& segments() const { return segmentation_.segments; }
 
  private:
   struct Predicted {

@@ -128,10 +128,15 @@ class LoopCloser {
   /// match observed the whole pose (MatchStatus::kConverged); else the step from the scan
   /// before is as uncertain as the motion model says (at least the step sigmas), since the
   /// pose followed the prediction in a direction at least.
-  void Add(const Scan& scan, const Pose2& T_map_robot, bool observed = true);
-  /// The same from the mapper's StepResult of the scan.
-  void Add(const Scan& scan, const StepResult& step) {
-    Add(scan, step.T_map_robot, step.match.status == MatchStatus::kConverged);
+  /// The scan's segments are the mapper's segmenter's (MapperParams::segmenter), computed here.
+  void Add(const Scan& scan, const Pose2& T_map_robot, bool observed = true) {
+    AddScan(scan, T_map_robot, observed, nullptr);
+  }
+  /// The same from the mapper's StepResult of the scan, and, when given, the segments the mapper
+  /// used (IncrementalMapper::segments() right after its Process): they are not computed again.
+  void Add(const Scan& scan, const StepResult& step,
+           const std::vector<Segment>* segments = nullptr) {
+    AddScan(scan, step.T_map_robot, step.match.status == MatchStatus::kConverged, segments);
   }
   [[nodiscard]] std::size_t size() const { return poses_.size(); }
 
@@ -150,6 +155,9 @@ class LoopCloser {
     Eigen::Vector3d sigma;  ///< in x, y (a's frame) and theta
     bool loop = false;
   };
+  void AddScan(const Scan& scan, const Pose2& T_map_robot, bool observed,
+               const std::vector<Segment>* segments);
+  void InsertScan(NavMap& map, int k, const Pose2& T_map_robot) const;
   [[nodiscard]] int Candidate(int i, const std::vector<Pose2>& est, double since_loop_m,
                               double& window_m) const;
   [[nodiscard]] NavMap Submap(int j, int i, const std::vector<Pose2>& est) const;
@@ -173,7 +181,6 @@ class LoopCloser {
   std::vector<int> slot_;  ///< per scan added: its index in scans_, -1 when not kept
   std::vector<bool> observed_;  ///< the mapper's match of the scan observed the whole pose
   std::size_t kept_beams_ = 0;
-  long unkept_ = 0;
 };
 
 }  // namespace navmap
